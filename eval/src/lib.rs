@@ -1,0 +1,2 @@
+//! vtlift experiments.
+#![warn(missing_docs)]

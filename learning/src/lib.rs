@@ -1,0 +1,2 @@
+//! The vtlift neural-network engine.
+#![warn(missing_docs)]

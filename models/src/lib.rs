@@ -1,0 +1,2 @@
+//! The study's networks.
+#![warn(missing_docs)]

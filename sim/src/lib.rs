@@ -1,0 +1,2 @@
+//! The vtlift simulator.
+#![warn(missing_docs)]
