@@ -1,2 +1,4 @@
-//! The study's networks.
+//! The study's networks and how they learn.
 #![warn(missing_docs)]
+
+pub mod bench;
