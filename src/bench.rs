@@ -26,7 +26,7 @@ enum BenchWhat {
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     match args.what {
         BenchWhat::Learning { json, steps, threads } => {
-            let report = vtlift_models::bench::learning_bench(steps, threads)?;
+            let report = vtlift_models::bench::learning_bench(steps, threads).map_err(anyhow::Error::msg)?;
             print_json(&report, json)
         }
     }
