@@ -1,2 +1,22 @@
-//! The vtlift simulator.
+//! The vtlift simulator: a Franka Panda lifting a box on a table.
+//!
+//! Layers, bottom up:
+//! - [`urdf`] loads `assets/panda.urdf` into a [`robot::description::RobotDescription`];
+//! - [`robot`] is the engine-independent robot model (kinematics, mass matrix, bias forces);
+//! - [`backend`] is the [`backend::Backend`] trait and its engines ([`backend::rapier`], and
+//!   MuJoCo behind the `mujoco` feature);
+//! - [`scene`] and [`condition`] describe the environment of one episode.
 #![warn(missing_docs)]
+
+pub mod assets;
+pub mod backend;
+pub mod condition;
+pub mod error;
+#[cfg(feature = "mujoco")]
+pub mod mujoco;
+pub mod render;
+pub mod robot;
+pub mod scene;
+pub mod urdf;
+
+pub use error::{Result, SimError};
