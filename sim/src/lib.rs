@@ -11,12 +11,17 @@
 pub mod assets;
 pub mod backend;
 pub mod condition;
+pub mod control;
 pub mod error;
+pub mod experiments;
 #[cfg(feature = "mujoco")]
 pub mod mujoco;
 pub mod render;
 pub mod robot;
 pub mod scene;
+pub mod sim;
+pub mod tactile;
 pub mod urdf;
 
 pub use error::{Result, SimError};
+pub use sim::{Sim, Substep};

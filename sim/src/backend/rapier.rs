@@ -41,6 +41,8 @@ pub struct RapierParams {
     pub static_contact_hz: f64,
     /// Damping ratio against a fixed body (default 10).
     pub static_contact_damping_ratio: f64,
+    /// Velocity scale v₀ of the regularised dry joint friction (m/s or rad/s; default 0.005).
+    pub friction_loss_velocity: f64,
 }
 
 impl Default for RapierParams {
@@ -51,6 +53,7 @@ impl Default for RapierParams {
             contact_damping_ratio: 10.0,
             static_contact_hz: 240.0,
             static_contact_damping_ratio: 10.0,
+            friction_loss_velocity: 0.005,
         }
     }
 }
@@ -108,6 +111,8 @@ struct Dof {
     axis_local: Vector3<f64>,
     /// Offset of this dof in the multibody's generalised vectors.
     assembly: usize,
+    /// Dry friction (N m or N).
+    friction_loss: f64,
 }
 
 /// The rapier world of one episode.
@@ -385,9 +390,14 @@ impl RapierBackend {
                 .insert(parent, child, b.build(), true)
                 .ok_or_else(|| SimError::Engine { engine: "rapier", message: format!("joint `{}` would close a loop", j.name) })?;
             joint_handles.push((ji, jh));
-            dofs.push(Dof { kind: j.kind, child, parent, axis_local: axis, assembly: 0 });
+            dofs.push(Dof { kind: j.kind, child, parent, axis_local: axis, assembly: 0, friction_loss: j.friction });
         }
         let multibody_of = dofs[0].child;
+        // rapier settles multibody topology (dof layout, link masses) inside a step; a step of
+        // zero length applies the insertions without moving anything.
+        pw.integration_parameters.dt = 0.0;
+        pw.step();
+        pw.integration_parameters.dt = scene::TIMESTEP_S as f32;
         // Dof offsets, damping, armature, dry friction and the reset configuration.
         {
             let link_id = *pw.multibody_joints.rigid_body_link(multibody_of).expect("robot is a multibody");
@@ -400,7 +410,9 @@ impl RapierBackend {
                 let a = dofs[d].assembly;
                 mb.damping_mut()[a] = j.damping as f32;
                 mb.armature_mut()[a] = j.armature as f32;
-                mb.frictions_mut()[a] = j.friction as f32;
+            }
+            if mb.ndofs() != dofs.len() {
+                return Err(SimError::Engine { engine: "rapier", message: format!("multibody has {} dofs, expected {}", mb.ndofs(), dofs.len()) });
             }
             let mut disp = vec![0.0f32; mb.ndofs()];
             for (d, dof) in dofs.iter().enumerate() {
@@ -434,6 +446,8 @@ impl RapierBackend {
 
     fn apply_joint_forces(&mut self) {
         let q = self.qpos();
+        let qd = self.qvel();
+        let v0 = self.params.friction_loss_velocity;
         let w = self.world.as_mut().expect("reset first");
         let mut gen = [0.0f64; 9];
         gen[..7].copy_from_slice(&w.torques);
@@ -451,7 +465,7 @@ impl RapierBackend {
             rb.reset_torques(false);
         }
         for (d, dof) in w.dofs.iter().enumerate() {
-            let tau = gen[d] as f32;
+            let tau = (gen[d] - dof.friction_loss * (qd[d] / v0).tanh()) as f32;
             if tau == 0.0 {
                 continue;
             }
