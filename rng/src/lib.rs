@@ -48,7 +48,7 @@ pub struct Rng {
 impl Rng {
     /// A stream from a seed and a list of purpose words (e.g. `[condition_seed, finger]`).
     pub fn from_words(seed: u64, words: &[u64]) -> Self {
-        let mut st = seed ^ 0x0005_EED0_F771_5u64;
+        let mut st = seed ^ 0x005E_ED0F_7715_u64;
         // Mix every word into the SplitMix state so distinct word lists give distinct streams.
         let mut acc = splitmix64(&mut st);
         for &w in words {
