@@ -1,0 +1,94 @@
+//! Micro-benchmark of the convolution kernels and GEMM on the study's shapes (one thread).
+use std::time::Instant;
+use vtlift_learning::kernels::conv::{self, ConvGeom};
+use vtlift_learning::kernels::gemm::{matmul, Operand};
+
+fn time<F: FnMut()>(reps: usize, mut f: F) -> f64 {
+    f();
+    let t = Instant::now();
+    for _ in 0..reps {
+        f();
+    }
+    t.elapsed().as_secs_f64() / reps as f64
+}
+
+fn main() {
+    for g in [
+        ConvGeom {
+            c_in: 9,
+            h: 64,
+            w: 64,
+            c_out: 16,
+            kh: 7,
+            kw: 7,
+            stride: 2,
+        },
+        ConvGeom {
+            c_in: 16,
+            h: 29,
+            w: 29,
+            c_out: 16,
+            kh: 5,
+            kw: 5,
+            stride: 2,
+        },
+        ConvGeom {
+            c_in: 16,
+            h: 13,
+            w: 13,
+            c_out: 16,
+            kh: 3,
+            kw: 3,
+            stride: 2,
+        },
+    ] {
+        let x: Vec<f32> = (0..g.in_len()).map(|i| (i as f32).sin()).collect();
+        let w: Vec<f32> = (0..g.c_out * g.k()).map(|i| (i as f32).cos()).collect();
+        let wp = conv::pack_weight(&g, &w);
+        let b = vec![0.1; g.c_out];
+        let mut out = vec![0.0; g.out_len()];
+        let flops = 2.0 * (g.out_len() * g.k()) as f64;
+        let t = time(200, || conv::forward_image(&g, &x, &wp, &b, true, &mut out));
+        let tr = time(20, || {
+            conv::reference::forward_image(&g, &x, &wp, &b, true, &mut out)
+        });
+        let dyt = vec![0.5; g.pixels() * g.c_pad()];
+        let mut dwp = vec![0.0; wp.len()];
+        let tw = time(200, || conv::weight_grad_image(&g, &x, &dyt, &mut dwp));
+        println!(
+            "{:?}: fwd {:.1} us {:.1} GFLOP/s (ref {:.1}), wgrad {:.1} us {:.1} GFLOP/s",
+            (g.c_in, g.h, g.kh, g.stride),
+            t * 1e6,
+            flops / t / 1e9,
+            flops / tr / 1e9,
+            tw * 1e6,
+            flops / tw / 1e9
+        );
+    }
+    for (m, n, k) in [
+        (64, 384, 135),
+        (64, 384, 384),
+        (384, 768, 256),
+        (384, 256, 128),
+        (256, 256, 352),
+        (256, 256, 130),
+    ] {
+        let a = vec![0.5f32; m * k];
+        let b = vec![0.25f32; k * n];
+        let mut c = vec![0.0f32; m * n];
+        let fl = 2.0 * (m * n * k) as f64;
+        for (name, par) in [("seq", faer::Par::Seq), ("par2", faer::Par::rayon(2))] {
+            let t = time(200, || {
+                matmul(&mut c, m, n, k, Operand::n(&a), Operand::t(&b), false, par)
+            });
+            let t2 = time(200, || {
+                matmul(&mut c, m, n, k, Operand::t(&a), Operand::n(&b), false, par)
+            });
+            println!(
+                "gemm {m}x{n}x{k} {name}: NT {:.1} GFLOP/s, TN {:.1} GFLOP/s",
+                fl / t / 1e9,
+                fl / t2 / 1e9
+            );
+        }
+    }
+}

@@ -1,0 +1,404 @@
+//! 2-D convolution (valid padding, NCHW, PyTorch weight layout), optionally fused with a
+//! ReLU, on f32 tensors or directly on u8 image batches.
+//!
+//! The image form converts bytes with a lookup table (`byte / divisor + offset`, e.g.
+//! TD-MPC2's `x/255 − 0.5`) and can apply a per-image integer shift with replicate padding
+//! (TD-MPC2's ShiftAug for integer shifts) while it converts, one image at a time, so the
+//! f32 batch is never materialised.
+//!
+//! Work is split over images; the weight gradient is summed per fixed block of images and
+//! the blocks are added in order, so results do not depend on the number of threads.
+
+use faer::Par;
+use rayon::prelude::*;
+use vtlift_rng::Rng;
+
+use crate::graph::{BackwardCtx, Graph, Op, Var};
+use crate::kernels::conv::{self as k, ConvGeom, LANES};
+use crate::tensor::{ImageBatch, Tensor};
+
+/// Images per block of the weight-gradient sum (fixed, for thread-count independence).
+const GRAD_BLOCK: usize = 4;
+
+/// Per-image integer shifts with replicate padding: image `n` is padded by `pad` pixels
+/// (edge values repeated) and cropped back at offset `shifts[n] = [dx, dy]`, each in
+/// `0..=2·pad`; `dx = dy = pad` is the identity.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ImageShift {
+    /// Padding in pixels.
+    pub pad: usize,
+    /// `[dx, dy]` per image.
+    pub shifts: Vec<[usize; 2]>,
+}
+
+impl ImageShift {
+    /// Uniform random shifts for `n` images (TD-MPC2's ShiftAug distribution for integer
+    /// shifts): `dx` then `dy`, each uniform in `0..=2·pad`.
+    pub fn random(n: usize, pad: usize, rng: &mut Rng) -> Self {
+        let shifts = (0..n)
+            .map(|_| [rng.index(2 * pad + 1), rng.index(2 * pad + 1)])
+            .collect();
+        Self { pad, shifts }
+    }
+
+    /// The identity shift for `n` images.
+    pub fn none(n: usize, pad: usize) -> Self {
+        Self {
+            pad,
+            shifts: vec![[pad, pad]; n],
+        }
+    }
+}
+
+/// How u8 pixels become f32 inputs: `value = byte / divisor + offset`, optionally shifted.
+#[derive(Clone, Debug)]
+pub struct PixelMap {
+    /// Divisor (255 for TD-MPC2's PixelPreprocess).
+    pub divisor: f32,
+    /// Offset added after the division (−0.5 for TD-MPC2).
+    pub offset: f32,
+    /// Optional per-image shift augmentation.
+    pub shift: Option<ImageShift>,
+}
+
+impl PixelMap {
+    /// TD-MPC2's PixelPreprocess, `x / 255 − 0.5`, without shift.
+    pub fn tdmpc2() -> Self {
+        Self {
+            divisor: 255.0,
+            offset: -0.5,
+            shift: None,
+        }
+    }
+}
+
+enum Source {
+    F32(Tensor),
+    Pixels {
+        images: ImageBatch,
+        lut: Box<[f32; 256]>,
+        shift: Option<ImageShift>,
+    },
+}
+
+impl Source {
+    /// The f32 image `n`, either borrowed or converted into `scratch`.
+    fn image<'a>(&'a self, n: usize, g: &ConvGeom, scratch: &'a mut Vec<f32>) -> &'a [f32] {
+        let len = g.in_len();
+        match self {
+            Source::F32(t) => &t.data()[n * len..(n + 1) * len],
+            Source::Pixels { images, lut, shift } => {
+                scratch.resize(len, 0.0);
+                let src = &images.data()[n * len..(n + 1) * len];
+                let (h, w) = (g.h, g.w);
+                match shift {
+                    None => {
+                        for (d, &b) in scratch.iter_mut().zip(src) {
+                            *d = lut[b as usize];
+                        }
+                    }
+                    Some(s) => {
+                        let [dx, dy] = s.shifts[n];
+                        let p = s.pad as isize;
+                        for c in 0..g.c_in {
+                            for y in 0..h {
+                                let sy = (y as isize + dy as isize - p).clamp(0, h as isize - 1)
+                                    as usize;
+                                let srow = &src[(c * h + sy) * w..(c * h + sy + 1) * w];
+                                let drow = &mut scratch[(c * h + y) * w..(c * h + y + 1) * w];
+                                for (x, d) in drow.iter_mut().enumerate() {
+                                    let sx = (x as isize + dx as isize - p).clamp(0, w as isize - 1)
+                                        as usize;
+                                    *d = lut[srow[sx] as usize];
+                                }
+                            }
+                        }
+                    }
+                }
+                scratch
+            }
+        }
+    }
+}
+
+struct Conv {
+    geom: ConvGeom,
+    n: usize,
+    relu: bool,
+    /// Index of the weight among the op's inputs (0 for pixel sources, 1 otherwise).
+    w_at: usize,
+    source: Source,
+}
+
+fn run_forward(
+    par: Par,
+    geom: &ConvGeom,
+    n: usize,
+    source: &Source,
+    w: &Tensor,
+    b: Option<&Tensor>,
+    relu: bool,
+) -> Vec<f32> {
+    let wp = k::pack_weight(geom, w.data());
+    let zero = vec![0.0; geom.c_out];
+    let bias = b.map_or(zero.as_slice(), |t| t.data());
+    let ol = geom.out_len();
+    let mut out = vec![0.0f32; n * ol];
+    let work = |scratch: &mut Vec<f32>, (i, o): (usize, &mut [f32])| {
+        let x = source.image(i, geom, scratch);
+        k::forward_image(geom, x, &wp, bias, relu, o);
+    };
+    if matches!(par, Par::Rayon(t) if t.get() > 1) && n > 1 {
+        out.par_chunks_mut(ol)
+            .enumerate()
+            .for_each_init(Vec::new, work);
+    } else {
+        let mut scratch = Vec::new();
+        out.chunks_mut(ol)
+            .enumerate()
+            .for_each(|item| work(&mut scratch, item));
+    }
+    out
+}
+
+/// Gradients of one block of images: (packed dW, dB), writing dX into `dx` when given.
+fn grad_block(
+    conv: &Conv,
+    w: &Tensor,
+    y: &Tensor,
+    gy: &Tensor,
+    block: usize,
+    mut dx: Option<&mut [f32]>,
+) -> (Vec<f32>, Vec<f32>) {
+    let g = &conv.geom;
+    let (pix, cp, ol, il) = (g.pixels(), g.c_pad(), g.out_len(), g.in_len());
+    let mut dwp = vec![0.0f32; g.blocks() * g.k() * LANES];
+    let mut db = vec![0.0f32; cp];
+    let mut dyt = vec![0.0f32; pix * cp];
+    let mut scratch = Vec::new();
+    let mut dcol = Vec::new();
+    let start = block * GRAD_BLOCK;
+    for n in start..(start + GRAD_BLOCK).min(conv.n) {
+        let gyn = &gy.data()[n * ol..(n + 1) * ol];
+        let yn = &y.data()[n * ol..(n + 1) * ol];
+        for co in 0..g.c_out {
+            let mut s = 0.0f32;
+            for p in 0..pix {
+                let i = co * pix + p;
+                let v = if conv.relu && yn[i] <= 0.0 {
+                    0.0
+                } else {
+                    gyn[i]
+                };
+                dyt[p * cp + co] = v;
+                s += v;
+            }
+            db[co] += s;
+        }
+        let x = conv.source.image(n, g, &mut scratch);
+        k::weight_grad_image(g, x, &dyt, &mut dwp);
+        if let Some(dx) = dx.as_deref_mut() {
+            dcol.resize(pix * g.k(), 0.0);
+            let off = (n - start) * il;
+            k::input_grad_image(g, &dyt, w.data(), &mut dcol, &mut dx[off..off + il]);
+        }
+    }
+    (dwp, db)
+}
+
+impl Op for Conv {
+    fn backward(&self, ctx: BackwardCtx<'_>) -> Vec<Option<Tensor>> {
+        let g = &self.geom;
+        let w = ctx.inputs[self.w_at];
+        let need_x = self.w_at == 1 && ctx.needs[0];
+        let nblocks = self.n.div_ceil(GRAD_BLOCK);
+        let il = g.in_len();
+        let mut dx = if need_x {
+            vec![0.0f32; self.n * il]
+        } else {
+            Vec::new()
+        };
+        let (y, gy) = (ctx.output, &ctx.grad);
+        let parallel = matches!(ctx.par, Par::Rayon(t) if t.get() > 1) && nblocks > 1;
+        let partials: Vec<(Vec<f32>, Vec<f32>)> = match (need_x, parallel) {
+            (true, true) => dx
+                .par_chunks_mut(GRAD_BLOCK * il)
+                .enumerate()
+                .map(|(b, d)| grad_block(self, w, y, gy, b, Some(d)))
+                .collect(),
+            (true, false) => dx
+                .chunks_mut(GRAD_BLOCK * il)
+                .enumerate()
+                .map(|(b, d)| grad_block(self, w, y, gy, b, Some(d)))
+                .collect(),
+            (false, true) => (0..nblocks)
+                .into_par_iter()
+                .map(|b| grad_block(self, w, y, gy, b, None))
+                .collect(),
+            (false, false) => (0..nblocks)
+                .map(|b| grad_block(self, w, y, gy, b, None))
+                .collect(),
+        };
+        let mut dw = vec![0.0f32; g.c_out * g.k()];
+        let mut db = vec![0.0f32; g.c_out];
+        let mut dwp = vec![0.0f32; g.blocks() * g.k() * LANES];
+        for (pw, pb) in &partials {
+            for (a, b) in dwp.iter_mut().zip(pw) {
+                *a += b;
+            }
+            for (a, b) in db.iter_mut().zip(pb) {
+                *a += b;
+            }
+        }
+        k::unpack_add_weight(g, &dwp, &mut dw);
+        let mut out = Vec::with_capacity(ctx.inputs.len());
+        if self.w_at == 1 {
+            out.push(need_x.then(|| Tensor::from_parts(ctx.inputs[0].shape().to_vec(), dx)));
+        }
+        out.push(ctx.needs[self.w_at].then(|| Tensor::from_parts(w.shape().to_vec(), dw)));
+        if ctx.inputs.len() > self.w_at + 1 {
+            out.push(ctx.needs[self.w_at + 1].then(|| Tensor::from_parts(vec![g.c_out], db)));
+        }
+        out
+    }
+}
+
+fn geometry(input: [usize; 4], w: &Tensor, b: Option<&Tensor>, stride: usize) -> ConvGeom {
+    let ws = w.shape();
+    assert!(
+        ws.len() == 4,
+        "conv2d: weight must be [out, in, kh, kw], got {ws:?}"
+    );
+    let g = ConvGeom {
+        c_in: input[1],
+        h: input[2],
+        w: input[3],
+        c_out: ws[0],
+        kh: ws[2],
+        kw: ws[3],
+        stride,
+    };
+    assert!(
+        ws[1] == input[1],
+        "conv2d: input channels {} vs weight {ws:?}",
+        input[1]
+    );
+    assert!(
+        g.is_valid(),
+        "conv2d: kernel {ws:?} stride {stride} does not fit input {input:?}"
+    );
+    if let Some(b) = b {
+        assert_eq!(b.shape(), &[ws[0]], "conv2d: bias shape");
+    }
+    g
+}
+
+fn conv<'g>(
+    graph: &'g Graph,
+    source: Source,
+    input: Option<Var<'g>>,
+    shape: [usize; 4],
+    w: Var<'g>,
+    b: Option<Var<'g>>,
+    stride: usize,
+    relu: bool,
+) -> Var<'g> {
+    let (wv, bv) = (w.value(), b.map(|b| b.value()));
+    let geom = geometry(shape, &wv, bv.as_ref(), stride);
+    let n = shape[0];
+    let out = run_forward(graph.par(), &geom, n, &source, &wv, bv.as_ref(), relu);
+    let y = Tensor::from_parts(vec![n, geom.c_out, geom.oh(), geom.ow()], out);
+    let mut inputs = Vec::with_capacity(3);
+    inputs.extend(input);
+    inputs.push(w);
+    inputs.extend(b);
+    let w_at = usize::from(input.is_some());
+    graph.push_op(y, &inputs, || Conv {
+        geom,
+        n,
+        relu,
+        w_at,
+        source,
+    })
+}
+
+impl<'g> Var<'g> {
+    /// 2-D convolution, valid padding: `self [N, C, H, W]`, `weight [O, C, kh, kw]`,
+    /// `bias [O]` → `[N, O, (H−kh)/s+1, (W−kw)/s+1]`.
+    ///
+    /// # Panics
+    /// If the shapes do not fit.
+    pub fn conv2d(self, weight: Var<'g>, bias: Option<Var<'g>>, stride: usize) -> Var<'g> {
+        self.conv2d_impl(weight, bias, stride, false)
+    }
+
+    /// [`Var::conv2d`] followed by ReLU, fused (same values and gradients).
+    pub fn conv2d_relu(self, weight: Var<'g>, bias: Option<Var<'g>>, stride: usize) -> Var<'g> {
+        self.conv2d_impl(weight, bias, stride, true)
+    }
+
+    fn conv2d_impl(
+        self,
+        weight: Var<'g>,
+        bias: Option<Var<'g>>,
+        stride: usize,
+        relu: bool,
+    ) -> Var<'g> {
+        let x = self.value();
+        assert!(
+            x.rank() == 4,
+            "conv2d: input must be [N, C, H, W], got {:?}",
+            x.shape()
+        );
+        let s = x.shape();
+        let shape = [s[0], s[1], s[2], s[3]];
+        conv(
+            self.g,
+            Source::F32(x),
+            Some(self),
+            shape,
+            weight,
+            bias,
+            stride,
+            relu,
+        )
+    }
+}
+
+impl Graph {
+    /// 2-D convolution applied to u8 images converted by `pixels` (see [`PixelMap`]);
+    /// optionally fused with ReLU. The images carry no gradient.
+    ///
+    /// # Panics
+    /// If the shapes do not fit or a shift list has the wrong length or range.
+    pub fn conv2d_pixels<'g>(
+        &'g self,
+        images: &ImageBatch,
+        pixels: &PixelMap,
+        weight: Var<'g>,
+        bias: Option<Var<'g>>,
+        stride: usize,
+        relu: bool,
+    ) -> Var<'g> {
+        let shape = images.shape();
+        if let Some(s) = &pixels.shift {
+            assert_eq!(s.shifts.len(), shape[0], "one shift per image");
+            assert!(
+                s.shifts
+                    .iter()
+                    .all(|d| d[0] <= 2 * s.pad && d[1] <= 2 * s.pad),
+                "shift out of range"
+            );
+        }
+        let mut lut = Box::new([0.0f32; 256]);
+        for (i, v) in lut.iter_mut().enumerate() {
+            *v = i as f32 / pixels.divisor + pixels.offset;
+        }
+        let source = Source::Pixels {
+            images: images.clone(),
+            lut,
+            shift: pixels.shift.clone(),
+        };
+        conv(self, source, None, shape, weight, bias, stride, relu)
+    }
+}

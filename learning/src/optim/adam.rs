@@ -1,0 +1,152 @@
+//! Adam and AdamW with PyTorch's arithmetic.
+//!
+//! Per parameter with a gradient `g` (PyTorch's single-tensor loop, `torch.optim.Adam`/
+//! `AdamW`, non-capturable):
+//!
+//! ```text
+//! t ← t + 1
+//! Adam:  g ← g + λ·p            AdamW: p ← p·(1 − lr·λ)
+//! m ← m + (1 − β1)·(g − m)      (lerp)
+//! v ← β2·v + (1 − β2)·g²
+//! p ← p − (lr / (1 − β1ᵗ)) · m / (√v / √(1 − β2ᵗ) + ε)
+//! ```
+//!
+//! Bias corrections are computed in f64 and rounded once, as PyTorch does with Python
+//! floats. Parameters without a gradient (or frozen) are skipped and keep their step count.
+
+use crate::error::{Error, Result};
+use crate::nn::ParamStore;
+
+/// Hyper-parameters of [`Adam`].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AdamConfig {
+    /// Learning rate (default 1e-3).
+    pub lr: f32,
+    /// First-moment decay β1 (default 0.9).
+    pub beta1: f32,
+    /// Second-moment decay β2 (default 0.999).
+    pub beta2: f32,
+    /// Denominator epsilon (default 1e-8).
+    pub eps: f32,
+    /// Weight decay λ: L2 added to the gradient for Adam, decoupled for AdamW (default 0).
+    pub weight_decay: f32,
+}
+
+impl Default for AdamConfig {
+    fn default() -> Self {
+        Self {
+            lr: 1e-3,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            weight_decay: 0.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+struct State {
+    step: u64,
+    m: Vec<f32>,
+    v: Vec<f32>,
+}
+
+/// Adam or AdamW over the parameters of one [`ParamStore`].
+#[derive(Clone, Debug)]
+pub struct Adam {
+    /// Hyper-parameters; `lr` may be changed at any time (see [`Adam::set_lr`]).
+    pub config: AdamConfig,
+    decoupled: bool,
+    state: Vec<State>,
+}
+
+impl Adam {
+    /// Adam (L2 weight decay added to the gradient), for a store of `ps`'s size.
+    pub fn adam(config: AdamConfig, ps: &ParamStore) -> Self {
+        Self {
+            config,
+            decoupled: false,
+            state: vec![State::default(); ps.len()],
+        }
+    }
+
+    /// AdamW (decoupled weight decay).
+    pub fn adamw(config: AdamConfig, ps: &ParamStore) -> Self {
+        Self {
+            config,
+            decoupled: true,
+            state: vec![State::default(); ps.len()],
+        }
+    }
+
+    /// The learning rate.
+    pub fn lr(&self) -> f32 {
+        self.config.lr
+    }
+
+    /// Changes the learning rate for the following steps.
+    pub fn set_lr(&mut self, lr: f32) {
+        self.config.lr = lr;
+    }
+
+    /// Step count of parameter `index` (0 before its first update).
+    pub fn step_count(&self, index: usize) -> u64 {
+        self.state.get(index).map_or(0, |s| s.step)
+    }
+
+    /// One update of every parameter of `ps` that has an accumulated gradient. Gradients
+    /// are left in place (call [`ParamStore::zero_grad`] before the next accumulation).
+    pub fn step(&mut self, ps: &mut ParamStore) -> Result<()> {
+        if ps.len() != self.state.len() {
+            return Err(Error::LayoutMismatch(format!(
+                "optimiser built for {} parameters, store has {}",
+                self.state.len(),
+                ps.len()
+            )));
+        }
+        let c = self.config;
+        let decoupled = self.decoupled;
+        let frozen: Vec<bool> = ps.ids().map(|id| ps.is_frozen(id)).collect();
+        for (i, p, g) in ps.values_and_grads() {
+            let Some(g) = g else { continue };
+            if frozen[i] {
+                continue;
+            }
+            let st = &mut self.state[i];
+            if st.m.is_empty() {
+                st.m = vec![0.0; p.numel()];
+                st.v = vec![0.0; p.numel()];
+            }
+            st.step += 1;
+            let t = st.step as i32;
+            let bc1 = 1.0 - (c.beta1 as f64).powi(t);
+            let bc2 = 1.0 - (c.beta2 as f64).powi(t);
+            let step_size = (c.lr as f64 / bc1) as f32;
+            let bc2_sqrt = bc2.sqrt() as f32;
+            // Scalars as PyTorch forms them from Python floats (f64), then used in f32.
+            let b1w = (1.0 - c.beta1 as f64) as f32;
+            let b2 = c.beta2;
+            let b2w = (1.0 - c.beta2 as f64) as f32;
+            let decay = (1.0 - c.lr as f64 * c.weight_decay as f64) as f32;
+            let pd = p.data_mut();
+            let gd = g.data();
+            for j in 0..pd.len() {
+                let mut gj = gd[j];
+                if c.weight_decay != 0.0 {
+                    if decoupled {
+                        pd[j] *= decay;
+                    } else {
+                        gj += c.weight_decay * pd[j];
+                    }
+                }
+                let m = st.m[j] + b1w * (gj - st.m[j]);
+                let v = b2 * st.v[j] + b2w * gj * gj;
+                st.m[j] = m;
+                st.v[j] = v;
+                let denom = v.sqrt() / bc2_sqrt + c.eps;
+                pd[j] -= step_size * (m / denom);
+            }
+        }
+        Ok(())
+    }
+}
