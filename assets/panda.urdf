@@ -149,9 +149,12 @@
   </joint>
   <link name="panda_leftfinger">
     <inertial><origin xyz="0 0 0.05"/><mass value="0.1"/><inertia ixx="0.01" iyy="0.01" izz="0.005" ixy="0" ixz="0" iyz="0"/></inertial>
-    <!-- finger body: the robosuite finger hull's bounding box, inner face 0.4 mm behind the pad -->
-    <visual><origin xyz="0 0.01315 0.027"/><geometry><box size="0.021 0.0265 0.0538"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 0.01315 0.027"/><geometry><box size="0.021 0.0265 0.0538"/></geometry></collision>
+    <!-- finger body: the robosuite finger hull's bounding box, but with its inner face 3 mm behind
+         the pad face (robosuite's hull sits 0.4 mm behind and takes ~11% of the squeeze through one
+         contact). Here the box touches the pads only: the same per-finger force sums with half the
+         contact points. -->
+    <visual><origin xyz="0 0.01445 0.027"/><geometry><box size="0.021 0.0239 0.0538"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0 0.01445 0.027"/><geometry><box size="0.021 0.0239 0.0538"/></geometry></collision>
   </link>
   <joint name="leftfinger_tip_joint" type="fixed">
     <parent link="panda_leftfinger"/><child link="panda_leftfinger_tip"/>
@@ -171,8 +174,8 @@
   </joint>
   <link name="panda_rightfinger">
     <inertial><origin xyz="0 0 0.05"/><mass value="0.1"/><inertia ixx="0.01" iyy="0.01" izz="0.005" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 -0.01315 0.027"/><geometry><box size="0.021 0.0265 0.0538"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 -0.01315 0.027"/><geometry><box size="0.021 0.0265 0.0538"/></geometry></collision>
+    <visual><origin xyz="0 -0.01445 0.027"/><geometry><box size="0.021 0.0239 0.0538"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0 -0.01445 0.027"/><geometry><box size="0.021 0.0239 0.0538"/></geometry></collision>
   </link>
   <joint name="rightfinger_tip_joint" type="fixed">
     <parent link="panda_rightfinger"/><child link="panda_rightfinger_tip"/>

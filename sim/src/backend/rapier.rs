@@ -31,7 +31,9 @@ use rapier3d::utils::OrthonormalBasis;
 /// Solver settings of the rapier backend; the defaults are what the study presets use.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RapierParams {
-    /// Internal solver substeps per 0.002 s step (rapier `num_solver_iterations`; default 4).
+    /// Internal solver substeps per 0.002 s step (rapier `num_solver_iterations`; default 2: the
+    /// physics contracts hold at 1, and each extra substep re-assembles the 9-dof multibody mass
+    /// matrix, the dominant cost).
     pub solver_iterations: usize,
     /// Contact spring between two moving bodies, natural frequency (Hz; default 120).
     pub contact_hz: f64,
@@ -48,7 +50,7 @@ pub struct RapierParams {
 impl Default for RapierParams {
     fn default() -> Self {
         RapierParams {
-            solver_iterations: 4,
+            solver_iterations: 2,
             contact_hz: 120.0,
             contact_damping_ratio: 10.0,
             static_contact_hz: 240.0,

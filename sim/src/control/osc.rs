@@ -59,6 +59,18 @@ fn pinv<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
     out
 }
 
+/// Inverse of a symmetric positive semi-definite matrix: Cholesky when it is positive definite
+/// (away from singularities, where it equals the pseudo-inverse), else the pseudo-inverse.
+fn spd_inverse<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N>
+where
+    nalgebra::Const<N>: nalgebra::DimMin<nalgebra::Const<N>, Output = nalgebra::Const<N>>,
+{
+    match m.cholesky() {
+        Some(c) if c.l_dirty().diagonal().min() > 1e-9 * m.diagonal().max().sqrt() => c.inverse(),
+        _ => pinv(m),
+    }
+}
+
 /// robosuite's orientation error between desired and current rotation matrices (world).
 pub fn orientation_error(desired: &Matrix3<f64>, current: &Matrix3<f64>) -> Vector3<f64> {
     let mut e = Vector3::zeros();
@@ -145,9 +157,9 @@ impl Osc {
         let force = kp * (self.goal_pos - p) - kd * v;
         let torque = kp * orientation_error(&self.goal_rot, &r) - kd * w;
 
-        let lam_p = pinv(&(jp * m_inv * jp.transpose()));
-        let lam_r = pinv(&(jr * m_inv * jr.transpose()));
-        let lam = pinv(&(j * m_inv * j.transpose()));
+        let lam_p = spd_inverse(&(jp * m_inv * jp.transpose()));
+        let lam_r = spd_inverse(&(jr * m_inv * jr.transpose()));
+        let lam = spd_inverse(&(j * m_inv * j.transpose()));
         let wrench_p = lam_p * force;
         let wrench_r = lam_r * torque;
         let mut tau = jp.transpose() * wrench_p + jr.transpose() * wrench_r;
