@@ -6,6 +6,9 @@
 //! contributes ~5e-6 relative; truncation (eps²·f'''/6) ~2e-5. Inputs are kept away from
 //! kinks (ReLU at 0, clamp bounds, |d| = β of Huber, ties of min/max) by more than eps.
 
+// `&[x.clone()]` reads better than `std::slice::from_ref(&x)` next to multi-input checks.
+#![allow(clippy::cloned_ref_to_slice_refs)]
+
 use vtlift_learning::gradcheck::{check, check_params, Tolerance};
 use vtlift_learning::nn::{self, Activation};
 use vtlift_learning::{
@@ -146,7 +149,7 @@ fn shape_operations() {
 #[test]
 fn elementwise_functions() {
     let x = away_from_zero(&[4, 5], 12);
-    unary(|v| v.neg(), x.clone());
+    unary(|v| -v, x.clone());
     unary(|v| v.exp(), x.clone());
     unary(|v| v.abs().log(), x.clone());
     unary(|v| v.relu(), x.clone());

@@ -509,7 +509,7 @@ mod tests {
 
     fn vals(n: usize, seed: f32) -> Vec<f32> {
         (0..n)
-            .map(|i| ((i as f32 * 0.7 + seed).sin() * 1.3))
+            .map(|i| (i as f32 * 0.7 + seed).sin() * 1.3)
             .collect()
     }
 

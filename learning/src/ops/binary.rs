@@ -126,22 +126,6 @@ fn binary<'g>(kind: Kind, a: Var<'g>, b: Var<'g>) -> Var<'g> {
 }
 
 impl<'g> Var<'g> {
-    /// `self + other` with broadcasting.
-    pub fn add(self, other: Var<'g>) -> Var<'g> {
-        binary(Kind::Add, self, other)
-    }
-    /// `self − other` with broadcasting.
-    pub fn sub(self, other: Var<'g>) -> Var<'g> {
-        binary(Kind::Sub, self, other)
-    }
-    /// `self · other` (element-wise) with broadcasting.
-    pub fn mul(self, other: Var<'g>) -> Var<'g> {
-        binary(Kind::Mul, self, other)
-    }
-    /// `self / other` (element-wise) with broadcasting.
-    pub fn div(self, other: Var<'g>) -> Var<'g> {
-        binary(Kind::Div, self, other)
-    }
     /// Element-wise minimum with broadcasting (ties share the gradient).
     pub fn minimum(self, other: Var<'g>) -> Var<'g> {
         binary(Kind::Min, self, other)
@@ -173,10 +157,3 @@ operator!(Add, add, Kind::Add, add_scalar);
 operator!(Sub, sub, Kind::Sub, sub_scalar);
 operator!(Mul, mul, Kind::Mul, mul_scalar);
 operator!(Div, div, Kind::Div, div_scalar);
-
-impl<'g> std::ops::Neg for Var<'g> {
-    type Output = Var<'g>;
-    fn neg(self) -> Var<'g> {
-        self.neg()
-    }
-}

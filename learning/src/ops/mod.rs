@@ -53,6 +53,9 @@ pub(crate) fn par_binary(
     }
 }
 
+/// A kernel of three inputs and one output slice.
+pub(crate) type TernaryKernel = fn(&[f32], &[f32], &[f32], &mut [f32]);
+
 /// `k(a, b, c, out)` over whole slices, split across threads when large.
 pub(crate) fn par_ternary(
     par: Par,
@@ -60,7 +63,7 @@ pub(crate) fn par_ternary(
     b: &[f32],
     c: &[f32],
     out: &mut [f32],
-    k: fn(&[f32], &[f32], &[f32], &mut [f32]),
+    k: TernaryKernel,
 ) {
     if parallel(par, out.len()) {
         out.par_chunks_mut(PAR_CHUNK)

@@ -131,10 +131,6 @@ fn unary(kind: Kind, x: Var<'_>) -> Var<'_> {
 }
 
 impl<'g> Var<'g> {
-    /// `−x`.
-    pub fn neg(self) -> Var<'g> {
-        unary(Kind::Neg, self)
-    }
     /// `e^x`.
     pub fn exp(self) -> Var<'g> {
         unary(Kind::Exp, self)
@@ -194,5 +190,13 @@ impl<'g> Var<'g> {
     /// `x / c` (a true division, as PyTorch's `div`).
     pub fn div_scalar(self, c: f32) -> Var<'g> {
         unary(Kind::DivScalar(c), self)
+    }
+}
+
+impl<'g> std::ops::Neg for Var<'g> {
+    type Output = Var<'g>;
+    /// `−x`.
+    fn neg(self) -> Var<'g> {
+        unary(Kind::Neg, self)
     }
 }

@@ -62,7 +62,7 @@ pub struct Adam {
 
 impl Adam {
     /// Adam (L2 weight decay added to the gradient), for a store of `ps`'s size.
-    pub fn adam(config: AdamConfig, ps: &ParamStore) -> Self {
+    pub fn new(config: AdamConfig, ps: &ParamStore) -> Self {
         Self {
             config,
             decoupled: false,
