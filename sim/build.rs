@@ -42,11 +42,12 @@
 //! temporary folder, is not supported). That suits a developer/CI-only reference backend.
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
-    if std::env::var_os("CARGO_FEATURE_MUJOCO").is_none() {
-        return;
-    }
+    // The feature is visible both as a cfg (so `cc` is only referenced when it is a dependency)
+    // and as CARGO_FEATURE_MUJOCO; without it nothing native is built.
     #[cfg(feature = "mujoco")]
-    mujoco::build();
+    if std::env::var_os("CARGO_FEATURE_MUJOCO").is_some() {
+        mujoco::build();
+    }
 }
 
 #[cfg(feature = "mujoco")]
@@ -57,7 +58,8 @@ mod mujoco {
 
     const LIB: &str = "libmujoco.so.3.3.7";
     const SHIM: &str = "libvtlift_mjshim.so";
-    const HINT: &str = "run: eval \"$(bash scripts/get_mujoco.sh)\" (or just `bash scripts/get_mujoco.sh`, \
+    const HINT: &str =
+        "run: eval \"$(bash scripts/get_mujoco.sh)\" (or just `bash scripts/get_mujoco.sh`, \
                         which installs into <workspace>/.mujoco where this build looks by default)";
 
     fn find_mujoco_dir() -> PathBuf {
@@ -73,7 +75,8 @@ mod mujoco {
             }
             return dir;
         }
-        let manifest = PathBuf::from(env::var_os("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
+        let manifest =
+            PathBuf::from(env::var_os("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
         let mut candidates = Vec::new();
         if let Some(home) = env::var_os("MUJOCO_HOME").filter(|s| !s.is_empty()) {
             candidates.push(PathBuf::from(home).join("mujoco"));
@@ -110,7 +113,10 @@ mod mujoco {
             panic!("{} lacks include/mujoco/mujoco.h; {HINT}", mj.display());
         }
         println!("cargo:rerun-if-changed={}", mj.join(LIB).display());
-        println!("cargo:rerun-if-changed={}", include.join("mujoco").join("mujoco.h").display());
+        println!(
+            "cargo:rerun-if-changed={}",
+            include.join("mujoco").join("mujoco.h").display()
+        );
         println!("cargo:rerun-if-changed=csrc/mjshim.c");
 
         let out = canonical(&PathBuf::from(env::var_os("OUT_DIR").expect("OUT_DIR")));
@@ -138,7 +144,13 @@ mod mujoco {
             // -Xlinker pairs instead of -Wl,… so paths containing commas survive.
             .args(["-Xlinker", "-soname", "-Xlinker"])
             .arg(&shim)
-            .args(["-Xlinker", "--enable-new-dtags", "-Xlinker", "-rpath", "-Xlinker"])
+            .args([
+                "-Xlinker",
+                "--enable-new-dtags",
+                "-Xlinker",
+                "-rpath",
+                "-Xlinker",
+            ])
             .arg(&mj)
             .args(["-Xlinker", "--no-undefined"])
             .arg("-L")
