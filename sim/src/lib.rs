@@ -12,16 +12,21 @@ pub mod assets;
 pub mod backend;
 pub mod condition;
 pub mod control;
+pub mod env;
+pub mod episode;
 pub mod error;
 pub mod experiments;
 #[cfg(feature = "mujoco")]
 pub mod mujoco;
 pub mod render;
+pub mod policy;
+pub mod protocol;
 pub mod robot;
 pub mod scene;
 pub mod sim;
 pub mod tactile;
 pub mod urdf;
+pub mod view;
 
 pub use error::{Result, SimError};
 pub use sim::{Sim, Substep};

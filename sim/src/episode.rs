@@ -1,0 +1,200 @@
+//! Running one protocol episode: the common approach, the method's intervention, the common
+//! lowering, and the per-episode record.
+use crate::condition::{Condition, Domain};
+use crate::env::{LiftEnv, Observation};
+use crate::error::{Result, SimError};
+use crate::policy::{Frame, History, Policy, PolicyInput};
+use crate::protocol::outcome::Outcome;
+use crate::protocol::{self, CONTROL_END, FIRST_QUERY, HORIZON, TAKEOVER};
+use serde::{Deserialize, Serialize};
+
+/// Forces seen during one 0.002 s substep.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SubstepForces {
+    /// Tactile reading after the substep (N).
+    pub tactile: [f64; 6],
+    /// Table support force (N).
+    pub support_n: f64,
+    /// Finger actuator forces (N).
+    pub actuator_n: [f64; 2],
+}
+
+/// Everything an episode produced, for recordings and datasets.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// The condition.
+    pub condition: Condition,
+    /// Method name.
+    pub method: String,
+    /// Physics engine.
+    pub backend: String,
+    /// obs\[0\]..=obs\[150\] (with images when rendered).
+    pub observations: Vec<Observation>,
+    /// The 150 executed actions.
+    pub actions: Vec<[f64; 7]>,
+    /// 150 × 25 substep force samples.
+    pub substeps: Vec<Vec<SubstepForces>>,
+}
+
+/// One line of `episodes.jsonl`: identity, outcomes and counters of one execution.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// Method name (e.g. `ffb`, `wm-rl-vt-s0`).
+    pub method: String,
+    /// Method group for tables (seed replicates share a group; e.g. `wm-rl-vt`).
+    pub group: String,
+    /// Domain of the condition.
+    pub domain: Domain,
+    /// Index within the domain.
+    pub index: usize,
+    /// Environment seed.
+    pub seed: u64,
+    /// Episode id (e.g. `id_000`).
+    pub episode_id: String,
+    /// Box geometry key.
+    pub geometry: String,
+    /// Physics engine.
+    pub backend: String,
+    /// Outcomes.
+    #[serde(flatten)]
+    pub outcome: Outcome,
+    /// Active steps at which the measured-force guard acted.
+    pub guard_interventions: usize,
+    /// Active steps at which a model-assisted selector fell back to its base.
+    pub model_fallbacks: usize,
+    /// The condition's parameters.
+    pub params: Condition,
+    /// FNV-1a hash of the numeric trajectory (observations and actions), hex.
+    pub trajectory_hash: String,
+}
+
+/// A change to the tactile stream the policy sees (not the physics), e.g. the stress test's
+/// injected sensor error. Called for every observation index from 42 on, before the policy
+/// sees it.
+pub trait TactileFilter {
+    /// Modifies the tactile reading of observation `i` in place.
+    fn apply(&mut self, i: usize, tactile: &mut [f64; 6]);
+}
+
+/// Options of one run.
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    /// Keep the full trajectory (images, substeps) for recording.
+    pub trajectory: bool,
+    /// Change what the policy sees of the tactile stream.
+    pub tactile_filter: Option<&'a mut dyn TactileFilter>,
+    /// Table group name (defaults to the method name).
+    pub group: Option<String>,
+}
+
+/// An executed episode.
+pub struct Episode {
+    /// The record.
+    pub record: EpisodeRecord,
+    /// The trajectory, if requested.
+    pub trajectory: Option<Trajectory>,
+}
+
+fn hash_trajectory(obs: &[Observation], actions: &[[f64; 7]]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: f64| {
+        for b in v.to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01B3);
+        }
+    };
+    for o in obs {
+        o.tactile.iter().chain(o.proprio.iter()).chain(o.cube_pose.iter()).for_each(|v| eat(*v));
+        eat(o.height);
+    }
+    for a in actions {
+        a.iter().for_each(|v| eat(*v));
+    }
+    format!("{h:016x}")
+}
+
+fn check_reply(policy: &str, t: usize, a: &[f64; 2]) -> Result<()> {
+    for (k, v) in a.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(SimError::NonFinite { what: "policy reply", index: k, value: *v });
+        }
+        if v.abs() > 1.0 + 1e-9 {
+            return Err(SimError::Data {
+                origin: format!("policy `{policy}` at t = {t}"),
+                message: format!("reply component {k} = {v} is outside [-1, 1]"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Runs one episode of `policy` on `condition`.
+pub fn run_episode(env: &mut LiftEnv, policy: &mut dyn Policy, condition: &Condition, mut opts: RunOptions<'_>) -> Result<Episode> {
+    let name = policy.name();
+    env.set_render(policy.needs_rgb() || opts.trajectory);
+    policy.reset();
+    let mut obs = vec![env.reset(condition)?];
+    let mut actions = Vec::with_capacity(HORIZON);
+    let mut substeps = Vec::with_capacity(if opts.trajectory { HORIZON } else { 0 });
+    let mut history = History::new();
+    let (mut guards, mut fallbacks) = (0, 0);
+    for t in 0..HORIZON {
+        let last = obs.last().expect("at least obs[0]");
+        let script = env.script_action(last);
+        let mut action = script;
+        if (FIRST_QUERY..CONTROL_END).contains(&t) {
+            let mut frame = Frame::from_view(&last.policy_view());
+            if let Some(f) = opts.tactile_filter.as_deref_mut() {
+                f.apply(last.i, &mut frame.tactile);
+            }
+            history.push(frame);
+            let active = t >= TAKEOVER;
+            let reply = policy.act(&PolicyInput { t, control_active: active, history: &history, script_action: &script })?;
+            if active {
+                check_reply(&name, t, &reply.action)?;
+                action = [0.0; 7];
+                action[2] = reply.action[0];
+                action[6] = reply.action[1];
+                guards += reply.guard_intervened as usize;
+                fallbacks += reply.model_fallback as usize;
+            }
+        }
+        debug_assert!(!protocol::in_intervention(t) || protocol::ZEROED_DIMS.iter().all(|&d| action[d] == 0.0));
+        let mut forces = Vec::with_capacity(if opts.trajectory { 25 } else { 0 });
+        let next = env.step_with(&action, |s| {
+            if opts.trajectory {
+                forces.push(SubstepForces { tactile: s.tactile.values, support_n: s.tactile.support_force, actuator_n: s.finger_forces_n });
+            }
+        })?;
+        if opts.trajectory {
+            substeps.push(forces);
+        }
+        actions.push(action);
+        obs.push(next);
+    }
+    let outcome = Outcome::of(&obs, condition.force_budget);
+    let record = EpisodeRecord {
+        method: name.clone(),
+        group: opts.group.clone().unwrap_or_else(|| name.clone()),
+        domain: condition.domain,
+        index: condition.index,
+        seed: condition.seed,
+        episode_id: condition.episode_id.clone(),
+        geometry: condition.geometry.clone(),
+        backend: env.sim().backend().name().into(),
+        outcome,
+        guard_interventions: guards,
+        model_fallbacks: fallbacks,
+        params: condition.clone(),
+        trajectory_hash: hash_trajectory(&obs, &actions),
+    };
+    let trajectory = opts.trajectory.then(|| Trajectory {
+        condition: condition.clone(),
+        method: name,
+        backend: record.backend.clone(),
+        observations: obs,
+        actions,
+        substeps,
+    });
+    Ok(Episode { record, trajectory })
+}
