@@ -7,8 +7,11 @@
 //! Units are SI throughout; quaternions are `[w, x, y, z]` as in MuJoCo; 3 × 3 matrices are
 //! row-major `[f64; 9]`.
 
+mod backend;
 mod ffi;
 mod sim;
+
+pub use backend::MujocoBackend;
 
 pub use sim::{
     DataArray, MjContact, MjError, MjSim, MjWarning, ModelArray, ModelIntArray, ObjKind, PairForce,
