@@ -22,6 +22,7 @@ pub mod mujoco;
 pub mod render;
 pub mod policy;
 pub mod protocol;
+pub mod record;
 pub mod robot;
 pub mod scene;
 pub mod sim;
