@@ -3,19 +3,43 @@ use std::time::Instant;
 use vtlift_learning::kernels::conv::{self, ConvGeom};
 use vtlift_learning::kernels::gemm::{matmul, Operand};
 
+/// Seconds per call: the best of 40 short batches (robust to other processes sharing the
+/// cores: some batches run undisturbed).
 fn time<F: FnMut()>(reps: usize, mut f: F) -> f64 {
     f();
-    let t = Instant::now();
-    for _ in 0..reps {
-        f();
+    let mut best = f64::INFINITY;
+    for _ in 0..40 {
+        let t = Instant::now();
+        for _ in 0..reps {
+            f();
+        }
+        best = best.min(t.elapsed().as_secs_f64() / reps as f64);
     }
-    t.elapsed().as_secs_f64() / reps as f64
+    best
 }
 
 fn main() {
     for g in [
         ConvGeom {
             c_in: 9,
+            h: 64,
+            w: 64,
+            c_out: 16,
+            kh: 7,
+            kw: 7,
+            stride: 2,
+        },
+        ConvGeom {
+            c_in: 1,
+            h: 64,
+            w: 64,
+            c_out: 16,
+            kh: 7,
+            kw: 7,
+            stride: 2,
+        },
+        ConvGeom {
+            c_in: 3,
             h: 64,
             w: 64,
             c_out: 16,
@@ -48,13 +72,13 @@ fn main() {
         let b = vec![0.1; g.c_out];
         let mut out = vec![0.0; g.out_len()];
         let flops = 2.0 * (g.out_len() * g.k()) as f64;
-        let t = time(200, || conv::forward_image(&g, &x, &wp, &b, true, &mut out));
-        let tr = time(20, || {
+        let t = time(10, || conv::forward_image(&g, &x, &wp, &b, true, &mut out));
+        let tr = time(2, || {
             conv::reference::forward_image(&g, &x, &wp, &b, true, &mut out)
         });
         let dyt = vec![0.5; g.pixels() * g.c_pad()];
         let mut dwp = vec![0.0; wp.len()];
-        let tw = time(200, || conv::weight_grad_image(&g, &x, &dyt, &mut dwp));
+        let tw = time(10, || conv::weight_grad_image(&g, &x, &dyt, &mut dwp));
         println!(
             "{:?}: fwd {:.1} us {:.1} GFLOP/s (ref {:.1}), wgrad {:.1} us {:.1} GFLOP/s",
             (g.c_in, g.h, g.kh, g.stride),
@@ -78,7 +102,7 @@ fn main() {
         let mut c = vec![0.0f32; m * n];
         let fl = 2.0 * (m * n * k) as f64;
         for (name, par) in [("seq", faer::Par::Seq), ("par2", faer::Par::rayon(2))] {
-            let t = time(200, || {
+            let t = time(10, || {
                 matmul(&mut c, m, n, k, Operand::n(&a), Operand::t(&b), false, par)
             });
             let t2 = time(200, || {

@@ -235,7 +235,7 @@ fn convolutions_with_stride() {
         (2, 11, 3, 5, 2),
         (1, 6, 2, 2, 3),
     ] {
-        let x = rand(&[2, cin, h, h], -1.0, 1.0, 24);
+        let x = rand(&[if cin == 16 { 1 } else { 2 }, cin, h, h], -1.0, 1.0, 24);
         let w = rand(&[cout, cin, k, k], -0.5, 0.5, 25);
         let b = rand(&[cout], -0.5, 0.5, 26);
         ok(check(

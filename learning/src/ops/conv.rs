@@ -76,9 +76,19 @@ enum Source {
     F32(Tensor),
     Pixels {
         images: ImageBatch,
-        lut: Box<[f32; 256]>,
+        divisor: f32,
+        offset: f32,
         shift: Option<ImageShift>,
     },
+}
+
+crate::multiversion! {
+    /// `dst[i] = src[i] / divisor + offset`.
+    fn convert_bytes(src: &[u8], dst: &mut [f32], divisor: f32, offset: f32) {
+        for (d, &b) in dst.iter_mut().zip(src) {
+            *d = b as f32 / divisor + offset;
+        }
+    }
 }
 
 impl Source {
@@ -87,30 +97,42 @@ impl Source {
         let len = g.in_len();
         match self {
             Source::F32(t) => &t.data()[n * len..(n + 1) * len],
-            Source::Pixels { images, lut, shift } => {
+            Source::Pixels {
+                images,
+                divisor,
+                offset,
+                shift,
+            } => {
                 scratch.resize(len, 0.0);
                 let src = &images.data()[n * len..(n + 1) * len];
-                let (h, w) = (g.h, g.w);
+                let (h, w, div, off) = (g.h, g.w, *divisor, *offset);
                 match shift {
-                    None => {
-                        for (d, &b) in scratch.iter_mut().zip(src) {
-                            *d = lut[b as usize];
-                        }
-                    }
+                    None => convert_bytes(src, scratch, div, off),
                     Some(s) => {
                         let [dx, dy] = s.shifts[n];
                         let p = s.pad as isize;
+                        // Source column of output column x is clamp(x + dx − pad): a
+                        // replicated left edge, a contiguous middle and a replicated right edge.
+                        let sh = dx as isize - p;
+                        let lo = (-sh).clamp(0, w as isize) as usize;
+                        let hi = (w as isize - sh).clamp(lo as isize, w as isize) as usize;
                         for c in 0..g.c_in {
                             for y in 0..h {
                                 let sy = (y as isize + dy as isize - p).clamp(0, h as isize - 1)
                                     as usize;
                                 let srow = &src[(c * h + sy) * w..(c * h + sy + 1) * w];
                                 let drow = &mut scratch[(c * h + y) * w..(c * h + y + 1) * w];
-                                for (x, d) in drow.iter_mut().enumerate() {
-                                    let sx = (x as isize + dx as isize - p).clamp(0, w as isize - 1)
-                                        as usize;
-                                    *d = lut[srow[sx] as usize];
-                                }
+                                let first = srow[0] as f32 / div + off;
+                                let last = srow[w - 1] as f32 / div + off;
+                                drow[..lo].fill(first);
+                                let s0 = (lo as isize + sh) as usize;
+                                convert_bytes(
+                                    &srow[s0..s0 + (hi - lo)],
+                                    &mut drow[lo..hi],
+                                    div,
+                                    off,
+                                );
+                                drow[hi..].fill(last);
                             }
                         }
                     }
@@ -165,6 +187,7 @@ fn run_forward(
 fn grad_block(
     conv: &Conv,
     w: &Tensor,
+    wi: &[f32],
     y: &Tensor,
     gy: &Tensor,
     block: usize,
@@ -173,34 +196,27 @@ fn grad_block(
     let g = &conv.geom;
     let (pix, cp, ol, il) = (g.pixels(), g.c_pad(), g.out_len(), g.in_len());
     let mut dwp = vec![0.0f32; g.blocks() * g.k() * LANES];
-    let mut db = vec![0.0f32; cp];
+    let mut db = vec![0.0f32; g.c_out];
     let mut dyt = vec![0.0f32; pix * cp];
     let mut scratch = Vec::new();
-    let mut dcol = Vec::new();
+    let mut igrad_scratch = Vec::new();
     let start = block * GRAD_BLOCK;
     for n in start..(start + GRAD_BLOCK).min(conv.n) {
         let gyn = &gy.data()[n * ol..(n + 1) * ol];
         let yn = &y.data()[n * ol..(n + 1) * ol];
-        for co in 0..g.c_out {
-            let mut s = 0.0f32;
-            for p in 0..pix {
-                let i = co * pix + p;
-                let v = if conv.relu && yn[i] <= 0.0 {
-                    0.0
-                } else {
-                    gyn[i]
-                };
-                dyt[p * cp + co] = v;
-                s += v;
-            }
-            db[co] += s;
-        }
+        k::output_grad_to_pixel_major(g, gyn, yn, conv.relu, &mut dyt, &mut db);
         let x = conv.source.image(n, g, &mut scratch);
         k::weight_grad_image(g, x, &dyt, &mut dwp);
         if let Some(dx) = dx.as_deref_mut() {
-            dcol.resize(pix * g.k(), 0.0);
             let off = (n - start) * il;
-            k::input_grad_image(g, &dyt, w.data(), &mut dcol, &mut dx[off..off + il]);
+            k::input_grad_image(
+                g,
+                &dyt,
+                w.data(),
+                wi,
+                &mut igrad_scratch,
+                &mut dx[off..off + il],
+            );
         }
     }
     (dwp, db)
@@ -219,24 +235,30 @@ impl Op for Conv {
             Vec::new()
         };
         let (y, gy) = (ctx.output, &ctx.grad);
+        let wi = if need_x {
+            k::pack_weight_for_input_grad(g, w.data())
+        } else {
+            Vec::new()
+        };
+        let wi = wi.as_slice();
         let parallel = matches!(ctx.par, Par::Rayon(t) if t.get() > 1) && nblocks > 1;
         let partials: Vec<(Vec<f32>, Vec<f32>)> = match (need_x, parallel) {
             (true, true) => dx
                 .par_chunks_mut(GRAD_BLOCK * il)
                 .enumerate()
-                .map(|(b, d)| grad_block(self, w, y, gy, b, Some(d)))
+                .map(|(b, d)| grad_block(self, w, wi, y, gy, b, Some(d)))
                 .collect(),
             (true, false) => dx
                 .chunks_mut(GRAD_BLOCK * il)
                 .enumerate()
-                .map(|(b, d)| grad_block(self, w, y, gy, b, Some(d)))
+                .map(|(b, d)| grad_block(self, w, wi, y, gy, b, Some(d)))
                 .collect(),
             (false, true) => (0..nblocks)
                 .into_par_iter()
-                .map(|b| grad_block(self, w, y, gy, b, None))
+                .map(|b| grad_block(self, w, wi, y, gy, b, None))
                 .collect(),
             (false, false) => (0..nblocks)
-                .map(|b| grad_block(self, w, y, gy, b, None))
+                .map(|b| grad_block(self, w, wi, y, gy, b, None))
                 .collect(),
         };
         let mut dw = vec![0.0f32; g.c_out * g.k()];
@@ -390,13 +412,10 @@ impl Graph {
                 "shift out of range"
             );
         }
-        let mut lut = Box::new([0.0f32; 256]);
-        for (i, v) in lut.iter_mut().enumerate() {
-            *v = i as f32 / pixels.divisor + pixels.offset;
-        }
         let source = Source::Pixels {
             images: images.clone(),
-            lut,
+            divisor: pixels.divisor,
+            offset: pixels.offset,
             shift: pixels.shift.clone(),
         };
         conv(self, source, None, shape, weight, bias, stride, relu)

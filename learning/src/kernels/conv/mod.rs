@@ -1,0 +1,430 @@
+//! Direct 2-D convolution kernels (valid padding, any stride) on one image at a time.
+//!
+//! Layouts: input `[C_in, H, W]`, output `[C_out, OH, OW]` (PyTorch's NCHW for one image).
+//! Weights are packed into blocks of 16 output channels, `[block][k][16]` with
+//! `k = (c_in, ky, kx)` flattened (zero-padded channels), so that one 512-bit register
+//! holds one tap for 16 output channels. The forward kernel keeps a row of up to 16 output
+//! pixels × 16 channels in registers and, per tap, multiplies the broadcast input pixel by
+//! the tap's weight vector; no im2col buffer is built. The weight-gradient kernel is the
+//! mirror image: a tile of taps × 16 channels in registers, one pass over the pixels with
+//! the output gradient transposed to `[pixel][channel]`.
+//!
+//! Every kernel has a portable reference twin ([`reference`]) used on CPUs without AVX-512
+//! and by tests.
+
+#[cfg(target_arch = "x86_64")]
+mod avx512;
+pub mod reference;
+
+/// Output channels per weight block (one AVX-512 register of f32).
+pub const LANES: usize = 16;
+
+/// Geometry of a valid-padding convolution on one image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ConvGeom {
+    /// Input channels.
+    pub c_in: usize,
+    /// Input height.
+    pub h: usize,
+    /// Input width.
+    pub w: usize,
+    /// Output channels.
+    pub c_out: usize,
+    /// Kernel height.
+    pub kh: usize,
+    /// Kernel width.
+    pub kw: usize,
+    /// Stride (both axes).
+    pub stride: usize,
+}
+
+impl ConvGeom {
+    /// Output height.
+    pub fn oh(&self) -> usize {
+        (self.h - self.kh) / self.stride + 1
+    }
+    /// Output width.
+    pub fn ow(&self) -> usize {
+        (self.w - self.kw) / self.stride + 1
+    }
+    /// Taps per output channel, `c_in · kh · kw`.
+    pub fn k(&self) -> usize {
+        self.c_in * self.kh * self.kw
+    }
+    /// Input elements per image.
+    pub fn in_len(&self) -> usize {
+        self.c_in * self.h * self.w
+    }
+    /// Output pixels per image.
+    pub fn pixels(&self) -> usize {
+        self.oh() * self.ow()
+    }
+    /// Output elements per image.
+    pub fn out_len(&self) -> usize {
+        self.c_out * self.pixels()
+    }
+    /// Number of 16-channel weight blocks.
+    pub fn blocks(&self) -> usize {
+        self.c_out.div_ceil(LANES)
+    }
+    /// Padded channel count, `16 · blocks`.
+    pub fn c_pad(&self) -> usize {
+        self.blocks() * LANES
+    }
+    /// True for a usable geometry (kernel fits, stride ≥ 1, no empty dimension).
+    pub fn is_valid(&self) -> bool {
+        self.c_in > 0
+            && self.c_out > 0
+            && self.kh > 0
+            && self.kw > 0
+            && self.stride > 0
+            && self.h >= self.kh
+            && self.w >= self.kw
+    }
+}
+
+/// Packs PyTorch weights `[c_out, c_in, kh, kw]` into `[block][k][16]`.
+pub fn pack_weight(g: &ConvGeom, w: &[f32]) -> Vec<f32> {
+    let k = g.k();
+    let mut p = vec![0.0; g.blocks() * k * LANES];
+    for co in 0..g.c_out {
+        for kk in 0..k {
+            p[(co / LANES) * k * LANES + kk * LANES + co % LANES] = w[co * k + kk];
+        }
+    }
+    p
+}
+
+/// Unpacks `[block][k][16]` into PyTorch's `[c_out, k]`, adding into `w`.
+pub fn unpack_add_weight(g: &ConvGeom, p: &[f32], w: &mut [f32]) {
+    let k = g.k();
+    for co in 0..g.c_out {
+        for kk in 0..k {
+            w[co * k + kk] += p[(co / LANES) * k * LANES + kk * LANES + co % LANES];
+        }
+    }
+}
+
+fn check(g: &ConvGeom, x: &[f32], wp: &[f32]) {
+    assert!(g.is_valid(), "invalid conv geometry {g:?}");
+    assert!(x.len() >= g.in_len(), "conv input too short");
+    assert!(
+        wp.len() >= g.blocks() * g.k() * LANES,
+        "packed weight too short"
+    );
+}
+
+/// `out = conv(x, w) + bias` (then ReLU when `relu`) for one image.
+///
+/// `wp` from [`pack_weight`], `bias` of length `c_out`, `out` of length
+/// [`ConvGeom::out_len`].
+pub fn forward_image(
+    g: &ConvGeom,
+    x: &[f32],
+    wp: &[f32],
+    bias: &[f32],
+    relu: bool,
+    out: &mut [f32],
+) {
+    check(g, x, wp);
+    assert!(
+        bias.len() >= g.c_out && out.len() >= g.out_len(),
+        "conv bias/output too short"
+    );
+    #[cfg(target_arch = "x86_64")]
+    if crate::kernels::simd::level() == crate::kernels::simd::Level::Avx512 {
+        // SAFETY: AVX-512F is available and the lengths were checked above.
+        unsafe { avx512::forward_image(g, x, wp, bias, relu, out) };
+        return;
+    }
+    reference::forward_image(g, x, wp, bias, relu, out);
+}
+
+/// `dwp += Σ_pixels x_tap(pixel) ⊗ dyt[pixel]` for one image, in packed layout.
+///
+/// `dyt` is the output gradient transposed to `[pixel][c_pad]` (padding channels zero).
+pub fn weight_grad_image(g: &ConvGeom, x: &[f32], dyt: &[f32], dwp: &mut [f32]) {
+    check(g, x, dwp);
+    assert!(dyt.len() >= g.pixels() * g.c_pad(), "conv dyt too short");
+    #[cfg(target_arch = "x86_64")]
+    if crate::kernels::simd::level() == crate::kernels::simd::Level::Avx512 && g.kw <= 7 {
+        // SAFETY: AVX-512F is available and the lengths were checked above.
+        unsafe { avx512::weight_grad_image(g, x, dyt, dwp) };
+        return;
+    }
+    reference::weight_grad_image(g, x, dyt, dwp);
+}
+
+/// The output gradient of one image in pixel-major layout, `dyt[p][c] = dy[c][p]` (zero
+/// where the fused ReLU's output `y` is not positive, and on padding channels), adding its
+/// per-channel sums into the bias gradient `db`.
+pub fn output_grad_to_pixel_major(
+    g: &ConvGeom,
+    dy: &[f32],
+    y: &[f32],
+    relu: bool,
+    dyt: &mut [f32],
+    db: &mut [f32],
+) {
+    let (pix, ol) = (g.pixels(), g.out_len());
+    assert!(dy.len() >= ol && y.len() >= ol && dyt.len() >= pix * g.c_pad() && db.len() >= g.c_out);
+    #[cfg(target_arch = "x86_64")]
+    if crate::kernels::simd::level() == crate::kernels::simd::Level::Avx512 && g.c_out == LANES {
+        // SAFETY: AVX-512F is available and the lengths were checked above.
+        unsafe { avx512::output_grad_to_pixel_major16(pix, dy, y, relu, dyt, db) };
+        return;
+    }
+    reference::output_grad_to_pixel_major(g, dy, y, relu, dyt, db);
+}
+
+/// Weights rearranged for the AVX-512 input gradient, `[c_in/16][tap][c_pad][16]`, or an
+/// empty vector when that kernel does not apply (`c_in` not a multiple of 16, or no
+/// AVX-512); [`input_grad_image`] then uses the portable path.
+pub fn pack_weight_for_input_grad(g: &ConvGeom, w: &[f32]) -> Vec<f32> {
+    if !(g.c_in.is_multiple_of(LANES)
+        && crate::kernels::simd::level() == crate::kernels::simd::Level::Avx512)
+    {
+        return Vec::new();
+    }
+    let (taps, cp) = (g.kh * g.kw, g.c_pad());
+    let mut p = vec![0.0; g.c_in * taps * cp];
+    for co in 0..g.c_out {
+        for ci in 0..g.c_in {
+            for t in 0..taps {
+                p[(((ci / LANES) * taps + t) * cp + co) * LANES + ci % LANES] =
+                    w[(co * g.c_in + ci) * taps + t];
+            }
+        }
+    }
+    p
+}
+
+/// `dx += Σ_co Σ_taps dyt·W` scattered back onto the input (the gradient of the input) for
+/// one image. `w` is PyTorch's `[c_out, k]`, `wi` from [`pack_weight_for_input_grad`];
+/// `scratch` is reused between calls.
+pub fn input_grad_image(
+    g: &ConvGeom,
+    dyt: &[f32],
+    w: &[f32],
+    wi: &[f32],
+    scratch: &mut Vec<f32>,
+    dx: &mut [f32],
+) {
+    let (p, cp) = (g.pixels(), g.c_pad());
+    assert!(dyt.len() >= p * cp && w.len() >= g.c_out * g.k() && dx.len() >= g.in_len());
+    #[cfg(target_arch = "x86_64")]
+    if !wi.is_empty() {
+        assert!(
+            wi.len() >= g.c_in * g.kh * g.kw * cp,
+            "packed input-grad weight too short"
+        );
+        scratch.resize(g.in_len(), 0.0);
+        // SAFETY: `wi` is only non-empty with AVX-512 and c_in % 16 == 0; lengths checked.
+        unsafe { avx512::input_grad_image(g, dyt, wi, scratch, dx) };
+        return;
+    }
+    let _ = wi;
+    reference::input_grad_image(g, dyt, w, scratch, dx);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn transpose16_transposes() {
+        if crate::kernels::simd::level() != crate::kernels::simd::Level::Avx512 {
+            return;
+        }
+        // SAFETY: AVX-512F is available (checked above).
+        unsafe { check_transpose() };
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn check_transpose() {
+        use std::arch::x86_64::*;
+        let src: Vec<f32> = (0..256).map(|i| i as f32).collect();
+        let mut r = [_mm512_setzero_ps(); 16];
+        for (i, v) in r.iter_mut().enumerate() {
+            // SAFETY: 16 floats per row.
+            *v = unsafe { _mm512_loadu_ps(src[i * 16..].as_ptr()) };
+        }
+        avx512::transpose16(&mut r);
+        let mut out = [0.0f32; 256];
+        for (i, v) in r.iter().enumerate() {
+            // SAFETY: 16 floats per row.
+            unsafe { _mm512_storeu_ps(out[i * 16..].as_mut_ptr(), *v) };
+        }
+        for i in 0..16 {
+            for j in 0..16 {
+                assert_eq!(out[i * 16 + j], src[j * 16 + i]);
+            }
+        }
+    }
+
+    fn naive(g: &ConvGeom, x: &[f32], w: &[f32], b: &[f32]) -> Vec<f32> {
+        let (oh, ow) = (g.oh(), g.ow());
+        let mut out = vec![0.0; g.out_len()];
+        for co in 0..g.c_out {
+            for oy in 0..oh {
+                for ox in 0..ow {
+                    let mut acc = b[co] as f64;
+                    for ci in 0..g.c_in {
+                        for ky in 0..g.kh {
+                            for kx in 0..g.kw {
+                                acc += (x
+                                    [(ci * g.h + oy * g.stride + ky) * g.w + ox * g.stride + kx]
+                                    * w[((co * g.c_in + ci) * g.kh + ky) * g.kw + kx])
+                                    as f64;
+                            }
+                        }
+                    }
+                    out[(co * oh + oy) * ow + ox] = acc as f32;
+                }
+            }
+        }
+        out
+    }
+
+    fn vals(n: usize, seed: f32) -> Vec<f32> {
+        (0..n)
+            .map(|i| (i as f32 * 0.7 + seed).sin() * 1.3)
+            .collect()
+    }
+
+    #[test]
+    fn forward_and_weight_grad_match_naive_for_many_shapes() {
+        for &(c_in, h, w, c_out, kh, kw, stride) in &[
+            (9, 64, 64, 16, 7, 7, 2),
+            (16, 29, 29, 16, 5, 5, 2),
+            (16, 13, 13, 16, 3, 3, 2),
+            (16, 6, 6, 16, 3, 3, 1),
+            (3, 11, 9, 20, 2, 4, 3),
+            (2, 40, 40, 5, 3, 3, 1),
+            (1, 5, 8, 1, 1, 8, 1),
+        ] {
+            let g = ConvGeom {
+                c_in,
+                h,
+                w,
+                c_out,
+                kh,
+                kw,
+                stride,
+            };
+            let x = vals(g.in_len(), 0.1);
+            let wt = vals(c_out * g.k(), 0.5);
+            let b = vals(c_out, 0.9);
+            let wp = pack_weight(&g, &wt);
+            let want = naive(&g, &x, &wt, &b);
+            for relu in [false, true] {
+                let mut out = vec![0.0; g.out_len()];
+                forward_image(&g, &x, &wp, &b, relu, &mut out);
+                let mut out_ref = vec![0.0; g.out_len()];
+                reference::forward_image(&g, &x, &wp, &b, relu, &mut out_ref);
+                for i in 0..out.len() {
+                    let wv = if relu { want[i].max(0.0) } else { want[i] };
+                    // f32 sums of up to 441 products of magnitude ≤ 1.7: allow 1e-4 relative.
+                    let tol = 1e-4 * (1.0 + wv.abs()) * (g.k() as f32).sqrt();
+                    assert!(
+                        (out[i] - wv).abs() < tol,
+                        "{g:?} fwd {i}: {} vs {wv}",
+                        out[i]
+                    );
+                    assert!((out_ref[i] - wv).abs() < tol, "{g:?} ref fwd {i}");
+                }
+            }
+            // weight gradient: dW[co][k] = Σ_p x_k(p) dy[co][p]
+            let dy = vals(g.out_len(), 1.7);
+            let cp = g.c_pad();
+            let mut dyt = vec![0.0; g.pixels() * cp];
+            let mut db = vec![0.0; c_out];
+            output_grad_to_pixel_major(&g, &dy, &dy, false, &mut dyt, &mut db);
+            for co in 0..c_out {
+                let want: f32 = (0..g.pixels()).map(|p| dy[co * g.pixels() + p]).sum();
+                assert!((db[co] - want).abs() < 1e-3, "{g:?} db");
+                for p in 0..g.pixels() {
+                    assert_eq!(dyt[p * cp + co], dy[co * g.pixels() + p]);
+                }
+            }
+            // The ReLU mask keeps exactly the positions with positive output.
+            let mut masked = vec![0.0; g.pixels() * cp];
+            let mut masked_ref = vec![0.0; g.pixels() * cp];
+            let (mut db1, mut db2) = (vec![0.0; c_out], vec![0.0; c_out]);
+            let y = vals(g.out_len(), 2.3);
+            output_grad_to_pixel_major(&g, &dy, &y, true, &mut masked, &mut db1);
+            reference::output_grad_to_pixel_major(&g, &dy, &y, true, &mut masked_ref, &mut db2);
+            for co in 0..c_out {
+                for p in 0..g.pixels() {
+                    let i = co * g.pixels() + p;
+                    assert_eq!(masked[p * cp + co], if y[i] > 0.0 { dy[i] } else { 0.0 });
+                }
+            }
+            assert_eq!(masked, masked_ref);
+            let mut dwp = vec![0.0; g.blocks() * g.k() * LANES];
+            weight_grad_image(&g, &x, &dyt, &mut dwp);
+            let mut dwp_ref = vec![0.0; dwp.len()];
+            reference::weight_grad_image(&g, &x, &dyt, &mut dwp_ref);
+            let mut dw = vec![0.0; c_out * g.k()];
+            unpack_add_weight(&g, &dwp, &mut dw);
+            let mut dw_ref = vec![0.0; c_out * g.k()];
+            unpack_add_weight(&g, &dwp_ref, &mut dw_ref);
+            let (oh, ow) = (g.oh(), g.ow());
+            for co in 0..c_out {
+                for ci in 0..c_in {
+                    for ky in 0..kh {
+                        for kx in 0..kw {
+                            let mut acc = 0.0f64;
+                            for oy in 0..oh {
+                                for ox in 0..ow {
+                                    acc += (x[(ci * h + oy * stride + ky) * w + ox * stride + kx]
+                                        * dy[(co * oh + oy) * ow + ox])
+                                        as f64;
+                                }
+                            }
+                            let i = co * g.k() + (ci * kh + ky) * kw + kx;
+                            let tol = 1e-4 * (1.0 + acc.abs() as f32) * (g.pixels() as f32).sqrt();
+                            assert!(
+                                (dw[i] - acc as f32).abs() < tol,
+                                "{g:?} dw {i}: {} vs {acc}",
+                                dw[i]
+                            );
+                            assert!((dw_ref[i] - acc as f32).abs() < tol, "{g:?} ref dw {i}");
+                        }
+                    }
+                }
+            }
+            // input gradient: dx = Σ dy W (scatter)
+            let wi = pack_weight_for_input_grad(&g, &wt);
+            let mut scratch = Vec::new();
+            let mut dx = vec![0.0; g.in_len()];
+            input_grad_image(&g, &dyt, &wt, &wi, &mut scratch, &mut dx);
+            let mut dx_ref = vec![0.0; g.in_len()];
+            reference::input_grad_image(&g, &dyt, &wt, &mut scratch, &mut dx_ref);
+            let mut dx_want = vec![0.0f64; g.in_len()];
+            for co in 0..c_out {
+                for oy in 0..oh {
+                    for ox in 0..ow {
+                        let d = dy[(co * oh + oy) * ow + ox] as f64;
+                        for ci in 0..c_in {
+                            for ky in 0..kh {
+                                for kx in 0..kw {
+                                    dx_want[(ci * h + oy * stride + ky) * w + ox * stride + kx] +=
+                                        d * wt[((co * c_in + ci) * kh + ky) * kw + kx] as f64;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            for i in 0..dx.len() {
+                assert!(
+                    (dx[i] as f64 - dx_want[i]).abs() < 1e-3 * (1.0 + dx_want[i].abs()),
+                    "{g:?} dx {i}"
+                );
+            }
+        }
+    }
+}
