@@ -1,2 +1,4 @@
 //! vtlift experiments.
 #![warn(missing_docs)]
+pub mod report;
+pub mod stats;

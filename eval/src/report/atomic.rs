@@ -1,0 +1,161 @@
+//! Atomic file writes: a reader sees the old file or the new one, never a partial file.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Errors of report output, with the path and operation that failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReportError {
+    /// A file-system operation failed.
+    #[error("{op} {}: {source}", path.display())]
+    Io {
+        /// What was being done (e.g. `"create directory"`, `"rename"`).
+        op: &'static str,
+        /// The path it was done to.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: io::Error,
+    },
+}
+
+/// Shorthand for report results.
+pub type Result<T> = std::result::Result<T, ReportError>;
+
+fn io_err<'a>(op: &'static str, path: &'a Path) -> impl FnOnce(io::Error) -> ReportError + 'a {
+    move |source| ReportError::Io {
+        op,
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Distinguishes temporary files of concurrent writers in one process.
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Write `bytes` to `path` atomically.
+///
+/// 1. Create the parent directories (`create_dir_all`).
+/// 2. Write to a new temporary file `.<name>.tmp-<pid>-<counter>` in the **same directory**
+///    (so the rename cannot cross file systems), opened with `create_new`.
+/// 3. `fsync` the temporary file, then `rename` it over `path` (atomic on POSIX).
+/// 4. `fsync` the directory so the rename itself is durable (best effort: a failure here
+///    is ignored, the new file is already in place).
+///
+/// On any error before the rename, the temporary file is removed and an existing file at
+/// `path` is left untouched. The new file gets default permissions, not the old file's.
+pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<()> {
+    let path = path.as_ref();
+    let name = path.file_name().ok_or_else(|| ReportError::Io {
+        op: "write",
+        path: path.to_path_buf(),
+        source: io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"),
+    })?;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    fs::create_dir_all(&dir).map_err(io_err("create directory", &dir))?;
+
+    let (tmp, mut file) = create_temp(&dir, &name.to_string_lossy())?;
+    let written = file
+        .write_all(bytes)
+        .and_then(|_| file.sync_all())
+        .map_err(io_err("write temporary file", &tmp));
+    drop(file);
+    let renamed = written.and_then(|_| fs::rename(&tmp, path).map_err(io_err("rename into", path)));
+    if let Err(e) = renamed {
+        let _ = fs::remove_file(&tmp);
+        return Err(e);
+    }
+    if let Ok(d) = File::open(&dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+fn create_temp(dir: &Path, name: &str) -> Result<(PathBuf, File)> {
+    let pid = std::process::id();
+    loop {
+        let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = dir.join(format!(".{name}.tmp-{pid}-{n}"));
+        match OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Ok(f) => return Ok((tmp, f)),
+            // A stale file from an earlier process with the same pid: try the next name.
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(io_err("create temporary file", &tmp)(e)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fresh scratch directory per test (removed at the end of each test).
+    fn scratch(test: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("vtlift-report-{}-{test}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn leftovers(dir: &Path) -> Vec<String> {
+        fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".tmp-"))
+            .collect()
+    }
+
+    #[test]
+    fn writes_overwrites_and_creates_parents() {
+        let d = scratch("write");
+        let p = d.join("a/b/table.csv");
+        write_atomic(&p, b"old").unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"old");
+        write_atomic(&p, b"new contents").unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"new contents");
+        assert!(leftovers(p.parent().unwrap()).is_empty());
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn parent_that_is_a_file_fails_and_leaves_it_untouched() {
+        let d = scratch("parent-file");
+        let existing = d.join("out.csv");
+        fs::write(&existing, b"keep me").unwrap();
+        let err = write_atomic(existing.join("inner.svg"), b"x").unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.contains("create directory") && msg.contains("out.csv"),
+            "{msg}"
+        );
+        assert_eq!(fs::read(&existing).unwrap(), b"keep me");
+        assert!(leftovers(&d).is_empty());
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn failed_rename_removes_the_temporary_file() {
+        // The target is a non-empty directory: rename fails after the data was written.
+        let d = scratch("rename");
+        let target = d.join("plot.svg");
+        fs::create_dir_all(&target).unwrap();
+        fs::write(target.join("inside"), b"still here").unwrap();
+        let err = write_atomic(&target, b"<svg/>").unwrap_err();
+        assert!(err.to_string().contains("rename into"), "{err}");
+        assert_eq!(fs::read(target.join("inside")).unwrap(), b"still here");
+        assert!(leftovers(&d).is_empty());
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn paths_without_a_file_name_are_rejected() {
+        assert!(write_atomic("/", b"x").is_err());
+        assert!(write_atomic("", b"x").is_err());
+    }
+}
