@@ -2,6 +2,9 @@
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod demo;
+mod protocol_cmd;
+mod sim_cmd;
 
 #[derive(Parser)]
 #[command(name = "vtlift", version, about = "A pure-Rust laboratory for visuotactile robot lifting")]
@@ -12,6 +15,16 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The main job on built-in defaults: the fixed controllers on a few study conditions.
+    Demo(demo::DemoArgs),
+    /// Poke the physics: close on a box, lift it, print the MuJoCo scene.
+    Sim(sim_cmd::SimArgs),
+    /// Run methods on a condition set; writes episodes.jsonl and Table 1 / contrasts.
+    Eval(protocol_cmd::EvalArgs),
+    /// Run one protocol episode (optionally record it as MCAP and dump its frames).
+    Episode(protocol_cmd::EpisodeArgs),
+    /// Record the collection episodes (script / force feedback) as MCAP files.
+    Collect(protocol_cmd::CollectArgs),
     /// Benchmarks that print JSON objects of rates and ratios.
     Bench(bench::BenchArgs),
 }
@@ -19,6 +32,11 @@ enum Command {
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Demo(args) => demo::run(args),
+        Command::Sim(args) => sim_cmd::run(args),
+        Command::Eval(args) => protocol_cmd::eval(args),
+        Command::Episode(args) => protocol_cmd::episode(args),
+        Command::Collect(args) => protocol_cmd::collect_cmd(args),
         Command::Bench(args) => bench::run(args),
     }
 }

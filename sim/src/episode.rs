@@ -95,7 +95,8 @@ pub struct Episode {
     pub trajectory: Option<Trajectory>,
 }
 
-fn hash_trajectory(obs: &[Observation], actions: &[[f64; 7]]) -> String {
+/// FNV-1a hash of the numeric trajectory (tactile, proprioception, box pose, height, actions).
+pub fn hash_trajectory(obs: &[Observation], actions: &[[f64; 7]]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |v: f64| {
         for b in v.to_le_bytes() {

@@ -1,0 +1,102 @@
+//! Data collection: the study's collection episodes (script on even, FFB on odd index) recorded
+//! as MCAP files, in parallel, resumable.
+//!
+//! Each episode is written atomically to `OUT/<episode_id>.mcap`; a rerun validates existing
+//! files and skips the complete ones, so a killed run never leaves a half-written file that
+//! is taken as complete. `OUT/collection.jsonl` lists every episode's record at the end.
+use crate::report::write_atomic;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use vtlift_sim::backend::BackendKind;
+use vtlift_sim::condition::Condition;
+use vtlift_sim::env::LiftEnv;
+use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions};
+use vtlift_sim::{policy, record};
+
+/// Path of one episode's recording.
+pub fn recording_path(out: &Path, c: &Condition) -> PathBuf {
+    out.join(format!("{}.mcap", c.episode_id))
+}
+
+/// The collecting controller of a condition (`script` unless the table says force feedback).
+pub fn controller(c: &Condition) -> &'static str {
+    match c.controller.as_deref() {
+        Some("force_feedback") => "ffb",
+        _ => "script",
+    }
+}
+
+/// Records every condition (skipping valid existing recordings). Returns the records in
+/// condition order, re-derived from the recordings for skipped episodes.
+pub fn collect(conditions: &[Condition], out: &Path, backend: BackendKind, threads: usize, progress: bool) -> Result<Vec<EpisodeRecord>, String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let todo: Vec<usize> = (0..conditions.len())
+        .filter(|&i| {
+            let p = recording_path(out, &conditions[i]);
+            !(p.exists() && record::validate(&p).map(|s| s.episode_id() == conditions[i].episode_id).unwrap_or(false))
+        })
+        .collect();
+    let bar = if progress { ProgressBar::new(todo.len() as u64) } else { ProgressBar::hidden() };
+    bar.set_style(
+        ProgressStyle::with_template("collecting [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+    let results: Vec<Result<(), String>> = pool.install(|| {
+        todo.par_iter()
+            .map_init(
+                || LiftEnv::new(backend, true).map_err(|e| e.to_string()),
+                |env, &i| {
+                    let env = env.as_mut().map_err(|e| e.clone())?;
+                    let c = &conditions[i];
+                    let mut p = policy::fixed(controller(c)).expect("fixed controller");
+                    let ep = run_episode(env, p.as_mut(), c, RunOptions { trajectory: true, ..Default::default() })
+                        .map_err(|e| format!("{}: {e}", c.episode_id))?;
+                    let path = recording_path(out, c);
+                    record::write_mcap(ep.trajectory.as_ref().expect("trajectory requested"), &path).map_err(|e| e.to_string())?;
+                    bar.inc(1);
+                    Ok(())
+                },
+            )
+            .collect()
+    });
+    bar.finish();
+    for r in results {
+        r?;
+    }
+    // The record list, from the recordings (cheap relative to simulation).
+    let mut records = Vec::with_capacity(conditions.len());
+    for c in conditions {
+        let t = record::read_mcap(&recording_path(out, c)).map_err(|e| e.to_string())?;
+        records.push(record_of(&t));
+    }
+    let mut jsonl = String::new();
+    for r in &records {
+        jsonl.push_str(&serde_json::to_string(r).map_err(|e| e.to_string())?);
+        jsonl.push('\n');
+    }
+    write_atomic(out.join("collection.jsonl"), jsonl.as_bytes()).map_err(|e| e.to_string())?;
+    Ok(records)
+}
+
+/// The per-episode record of a recorded trajectory.
+pub fn record_of(t: &vtlift_sim::episode::Trajectory) -> EpisodeRecord {
+    let c = &t.condition;
+    EpisodeRecord {
+        method: t.method.clone(),
+        group: t.method.clone(),
+        domain: c.domain,
+        index: c.index,
+        seed: c.seed,
+        episode_id: c.episode_id.clone(),
+        geometry: c.geometry.clone(),
+        backend: t.backend.clone(),
+        outcome: vtlift_sim::protocol::outcome::Outcome::of(&t.observations, c.force_budget),
+        guard_interventions: 0,
+        model_fallbacks: 0,
+        params: c.clone(),
+        trajectory_hash: vtlift_sim::episode::hash_trajectory(&t.observations, &t.actions),
+    }
+}

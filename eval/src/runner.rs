@@ -1,0 +1,152 @@
+//! The protocol runner: methods × conditions, in parallel over cores, resumable.
+//!
+//! Every finished episode is written atomically to `OUT/records/<method>/<episode_id>.json`;
+//! a rerun skips episodes whose record already exists, so a killed run loses at most the
+//! episodes in flight and corrupts nothing. When all are done, `OUT/episodes.jsonl` is
+//! (re)written atomically with one row per method × condition in protocol order.
+use crate::methods::Method;
+use crate::report::write_atomic;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use vtlift_sim::backend::BackendKind;
+use vtlift_sim::condition::Condition;
+use vtlift_sim::env::LiftEnv;
+use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions};
+
+/// Errors of a protocol run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// An episode failed (simulation blow-up, invalid policy reply, …).
+    #[error("episode {episode_id} of method `{method}` failed: {source}")]
+    Episode {
+        /// Method.
+        method: String,
+        /// Condition.
+        episode_id: String,
+        /// Cause.
+        source: vtlift_sim::SimError,
+    },
+    /// The simulator could not be built.
+    #[error("could not build the simulator: {0}")]
+    Sim(String),
+    /// A file could not be written or read.
+    #[error("{path}: {message}")]
+    Io {
+        /// File.
+        path: PathBuf,
+        /// Problem.
+        message: String,
+    },
+    /// The output directory holds records of another configuration.
+    #[error("{path} holds a record from backend `{found}`, but this run uses `{expected}`; use another --out")]
+    Mixed {
+        /// Offending record.
+        path: PathBuf,
+        /// Its backend.
+        found: String,
+        /// This run's backend.
+        expected: String,
+    },
+}
+
+/// How to run.
+#[derive(Clone, Debug)]
+pub struct RunConfig {
+    /// Physics engine.
+    pub backend: BackendKind,
+    /// Output directory.
+    pub out_dir: PathBuf,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// Path of one episode's record file.
+pub fn record_path(out: &Path, method: &str, episode_id: &str) -> PathBuf {
+    out.join("records").join(method).join(format!("{episode_id}.json"))
+}
+
+fn load_record(path: &Path) -> Option<EpisodeRecord> {
+    let text = std::fs::read_to_string(path).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Runs every method on every condition (skipping finished episodes) and writes
+/// `episodes.jsonl`. Returns the records in protocol order (methods outer, conditions inner).
+pub fn run_protocol(methods: &[Method], conditions: &[Condition], cfg: &RunConfig) -> Result<Vec<EpisodeRecord>, RunError> {
+    let mut jobs = Vec::new();
+    let mut done: Vec<Option<EpisodeRecord>> = Vec::new();
+    for (mi, m) in methods.iter().enumerate() {
+        for (ci, c) in conditions.iter().enumerate() {
+            let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
+            let existing = load_record(&path).filter(|r| r.seed == c.seed && r.method == m.name);
+            if let Some(r) = &existing {
+                if r.backend != cfg.backend.name() {
+                    return Err(RunError::Mixed { path, found: r.backend.clone(), expected: cfg.backend.name().into() });
+                }
+            } else {
+                jobs.push((mi, ci));
+            }
+            done.push(existing);
+        }
+    }
+    let bar = if cfg.progress { ProgressBar::new(jobs.len() as u64) } else { ProgressBar::hidden() };
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(format!("{} on {}", if jobs.is_empty() { "nothing to run" } else { "running" }, cfg.backend.name()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(cfg.threads)
+        .build()
+        .map_err(|e| RunError::Io { path: cfg.out_dir.clone(), message: format!("thread pool: {e}") })?;
+    let results: Vec<Result<(usize, EpisodeRecord), RunError>> = pool.install(|| {
+        jobs.par_iter()
+            .map_init(
+                || LiftEnv::new(cfg.backend, false).map_err(|e| e.to_string()),
+                |env, &(mi, ci)| {
+                    let env = env.as_mut().map_err(|e| RunError::Sim(e.clone()))?;
+                    let (m, c) = (&methods[mi], &conditions[ci]);
+                    let mut policy = m.policy();
+                    let ep = run_episode(env, policy.as_mut(), c, RunOptions { group: Some(m.group.clone()), ..Default::default() })
+                        .map_err(|source| RunError::Episode { method: m.name.clone(), episode_id: c.episode_id.clone(), source })?;
+                    let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
+                    let text = serde_json::to_string_pretty(&ep.record).expect("records serialise");
+                    write_atomic(&path, text.as_bytes()).map_err(|e| RunError::Io { path: path.clone(), message: e.to_string() })?;
+                    bar.inc(1);
+                    Ok((mi * conditions.len() + ci, ep.record))
+                },
+            )
+            .collect()
+    });
+    bar.finish();
+    for r in results {
+        let (slot, rec) = r?;
+        done[slot] = Some(rec);
+    }
+    let records: Vec<EpisodeRecord> = done.into_iter().map(|r| r.expect("every slot filled")).collect();
+    let mut jsonl = String::new();
+    for r in &records {
+        jsonl.push_str(&serde_json::to_string(r).expect("records serialise"));
+        jsonl.push('\n');
+    }
+    let path = cfg.out_dir.join("episodes.jsonl");
+    write_atomic(&path, jsonl.as_bytes()).map_err(|e| RunError::Io { path, message: e.to_string() })?;
+    Ok(records)
+}
+
+/// Reads an `episodes.jsonl` file, naming the line of any malformed row.
+pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRecord>, RunError> {
+    let text = std::fs::read_to_string(path).map_err(|e| RunError::Io { path: path.into(), message: e.to_string() })?;
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l).map_err(|e| RunError::Io { path: path.into(), message: format!("line {}: {e}", i + 1) })
+        })
+        .collect()
+}

@@ -1,0 +1,174 @@
+//! `vtlift eval`, `vtlift episode`, `vtlift collect`: the protocol as commands.
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use std::path::PathBuf;
+use vtlift_eval::{collect, conditions, methods, report::write_atomic, runner, table1};
+use vtlift_sim::backend::BackendKind;
+use vtlift_sim::condition::Domain;
+use vtlift_sim::env::LiftEnv;
+use vtlift_sim::episode::{run_episode, RunOptions};
+
+fn backend(name: &str) -> Result<BackendKind> {
+    BackendKind::parse(name).with_context(|| format!("unknown backend `{name}` (rapier or mujoco)"))
+}
+
+#[derive(Args)]
+pub struct EvalArgs {
+    /// Comma-separated methods (fixed: script, ffb, reactive, reactive-guard).
+    #[arg(long, default_value = "script,ffb,reactive,reactive-guard")]
+    pub methods: String,
+    /// Condition set: study-test, study-test:DOMAIN, study-branch, sample:DOMAIN:SEED:COUNT or a CSV.
+    #[arg(long, default_value = "study-test")]
+    pub conditions: String,
+    /// Physics engine: rapier or mujoco.
+    #[arg(long, default_value = "rapier")]
+    pub backend: String,
+    /// Output directory (episodes.jsonl, per-episode records, tables).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Bootstrap resamples.
+    #[arg(long, default_value_t = 2000)]
+    pub resamples: usize,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn eval(a: EvalArgs) -> Result<()> {
+    let ms = methods::resolve(&a.methods)?;
+    let conds = conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
+    let kind = backend(&a.backend)?;
+    let cfg = runner::RunConfig { backend: kind, out_dir: a.out.clone(), threads: a.threads, progress: !a.quiet };
+    let t0 = std::time::Instant::now();
+    let records = runner::run_protocol(&ms, &conds, &cfg)?;
+    eprintln!("{} executions in {:.1} s", records.len(), t0.elapsed().as_secs_f64());
+    write_tables(&records, &a.out, kind.name(), a.resamples)
+}
+
+/// Table 1 and the contrasts from records: printed, and written as md/csv/tex into `out`.
+pub fn write_tables(records: &[vtlift_sim::episode::EpisodeRecord], out: &std::path::Path, backend: &str, resamples: usize) -> Result<()> {
+    let groups = table1::group_outcomes(records);
+    let t1 = table1::table1(&groups, backend);
+    let names: Vec<String> = groups.keys().cloned().collect();
+    let mut pairs = Vec::new();
+    for i in 0..names.len() {
+        for j in 0..names.len() {
+            if i != j && (names[i] != "script") && (names[j] == "script" || names[j] == "ffb" || names[j].starts_with("reactive")) {
+                pairs.push((names[i].clone(), names[j].clone()));
+            }
+        }
+    }
+    let t3 = table1::contrast_table(&groups, &pairs, resamples, vtlift_eval::stats::bootstrap::STUDY_BOOTSTRAP_SEED);
+    println!("{}", t1.to_markdown());
+    println!("{}", t3.to_markdown());
+    for (name, t) in [("table1", &t1), ("contrasts", &t3)] {
+        write_atomic(out.join(format!("{name}.md")), t.to_markdown().as_bytes())?;
+        write_atomic(out.join(format!("{name}.csv")), t.to_csv().as_bytes())?;
+        write_atomic(out.join(format!("{name}.tex")), t.to_latex().as_bytes())?;
+    }
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct EpisodeArgs {
+    /// Method name.
+    #[arg(long, default_value = "ffb")]
+    pub method: String,
+    /// Domain of the study test condition.
+    #[arg(long, default_value = "id")]
+    pub domain: String,
+    /// Index within the domain (0–29).
+    #[arg(long, default_value_t = 0)]
+    pub index: usize,
+    /// Physics engine.
+    #[arg(long, default_value = "rapier")]
+    pub backend: String,
+    /// Print the record as JSON (default: a short summary).
+    #[arg(long)]
+    pub json: bool,
+    /// Also write the episode as an MCAP recording.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// Also write the camera frames as PNGs into this directory.
+    #[arg(long)]
+    pub frames: Option<PathBuf>,
+}
+
+pub fn episode(a: EpisodeArgs) -> Result<()> {
+    let domain = Domain::parse(&a.domain).with_context(|| format!("unknown domain `{}`", a.domain))?;
+    let c = vtlift_sim::condition::study_test_conditions()
+        .into_iter()
+        .find(|c| c.domain == domain && c.index == a.index)
+        .with_context(|| format!("no study condition {}:{}", a.domain, a.index))?;
+    let m = methods::resolve(&a.method)?.pop().context("no method given")?;
+    let mut env = LiftEnv::new(backend(&a.backend)?, false)?;
+    let mut p = m.policy();
+    let want_traj = a.record.is_some() || a.frames.is_some();
+    let ep = run_episode(&mut env, p.as_mut(), &c, RunOptions { trajectory: want_traj, group: Some(m.group.clone()), ..Default::default() })?;
+    if let (Some(path), Some(t)) = (&a.record, &ep.trajectory) {
+        vtlift_sim::record::write_mcap(t, path)?;
+        eprintln!("recorded {}", path.display());
+    }
+    if let (Some(dir), Some(t)) = (&a.frames, &ep.trajectory) {
+        let n = vtlift_eval::frames::write_frames(dir, &t.observations).map_err(anyhow::Error::msg)?;
+        eprintln!("wrote {n} frames to {}", dir.display());
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&ep.record)?);
+    } else {
+        let o = &ep.record.outcome;
+        println!(
+            "{} {} on {} ({}): joint_success {} strict_lift {} force_violation {} peak_n {:.2} (setup {:.2}, intervention {:.2}, lowering {:.2}) max_height_m {:.3}",
+            ep.record.method, c.episode_id, ep.record.backend, c.geometry, o.joint_success, o.strict_lift, o.force_violation, o.peak_n, o.setup_peak_n, o.intervention_peak_n, o.lower_peak_n, o.max_height_m
+        );
+    }
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct CollectArgs {
+    /// Output directory for the MCAP recordings.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// smoke: 8 episodes (4 train, 2 val, 2 calibration); study: the 336 collection episodes.
+    #[arg(long, default_value = "smoke")]
+    pub preset: String,
+    /// Physics engine.
+    #[arg(long, default_value = "rapier")]
+    pub backend: String,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The collection conditions of a preset.
+pub fn collection_conditions(preset: &str) -> Result<Vec<vtlift_sim::condition::Condition>> {
+    let all = vtlift_sim::condition::study_collection_conditions();
+    Ok(match preset {
+        "study" => all,
+        "smoke" | "quick" => {
+            let per = if preset == "smoke" { [4, 2, 2] } else { [24, 6, 6] };
+            ["train", "val", "calibration"]
+                .iter()
+                .zip(per)
+                .flat_map(|(s, n)| all.iter().filter(move |c| c.split == *s).take(n).cloned())
+                .collect()
+        }
+        p => bail!("unknown preset `{p}` (smoke, quick, study)"),
+    })
+}
+
+pub fn collect_cmd(a: CollectArgs) -> Result<()> {
+    let conds = collection_conditions(&a.preset)?;
+    let t0 = std::time::Instant::now();
+    let recs = collect::collect(&conds, &a.out, backend(&a.backend)?, a.threads, !a.quiet).map_err(anyhow::Error::msg)?;
+    let lifted = recs.iter().filter(|r| r.outcome.strict_lift).count();
+    eprintln!("{} episodes in {} ({} strict lifts) in {:.1} s", recs.len(), a.out.display(), lifted, t0.elapsed().as_secs_f64());
+    Ok(())
+}
