@@ -3,8 +3,13 @@
 //! rapier ≥ 0.35.2 reports contact impulses as step totals (CHANGELOG 0.35.2: "the impulses
 //! reported on contacts … are now the total impulse applied during the step"), so force =
 //! impulse / 0.002 s; the resting-box test pins that.
+//!
+//! Every contract is one function of the backend kind, stamped out per engine by
+//! `for_each_backend!`: `<contract>::rapier` always runs, `<contract>::mujoco` needs
+//! `--features mujoco` (after `eval "$(bash scripts/get_mujoco.sh)"`) and is listed as ignored
+//! with that reason otherwise.
 use nalgebra::{DVector, Vector3};
-use vtlift_sim::backend::{rapier::RapierBackend, Backend, BackendKind, Partner};
+use vtlift_sim::backend::{self, rapier::RapierBackend, BackendKind, Partner};
 use vtlift_sim::condition::{study_test_conditions, Condition};
 use vtlift_sim::experiments;
 use vtlift_sim::robot::RobotModel;
@@ -29,10 +34,37 @@ fn condition(half: [f64; 3], mass: f64, friction: f64, cap: f64) -> Condition {
 
 const LEGACY: [f64; 3] = [0.021184340710261363, 0.021703098901018705, 0.020551336861558217];
 
-#[test]
-fn resting_box_support_force_equals_weight() {
+macro_rules! for_each_backend {
+    ($($name:ident),* $(,)?) => {$(
+        mod $name {
+            #[test]
+            fn rapier() {
+                super::$name(vtlift_sim::backend::BackendKind::Rapier)
+            }
+            #[test]
+            #[cfg_attr(not(feature = "mujoco"), ignore = "needs --features mujoco: eval \"$(bash scripts/get_mujoco.sh)\"")]
+            fn mujoco() {
+                #[cfg(feature = "mujoco")]
+                super::$name(vtlift_sim::backend::BackendKind::Mujoco)
+            }
+        }
+    )*};
+}
+
+for_each_backend!(
+    resting_box_support_force_equals_weight,
+    joint_torque_gives_the_acceleration_the_mass_matrix_predicts,
+    osc_holds_the_reset_pose_and_tracks_a_vertical_step,
+    squeeze_normal_force_equals_the_actuator_force,
+    a_lifted_box_hangs_on_finger_friction_and_rises_with_the_gripper,
+    same_condition_gives_byte_identical_substep_traces,
+    bad_input_is_a_clear_error,
+    a_blown_up_simulation_is_reported,
+);
+
+fn resting_box_support_force_equals_weight(kind: BackendKind) {
     // Σ table normal force on a resting box = m g within 1% (quasi-static, 0.5 s after a 1 mm drop).
-    let mut sim = Sim::new(BackendKind::Rapier).unwrap();
+    let mut sim = Sim::new(kind).unwrap();
     for (half, mass) in [(LEGACY, 0.06), ([0.026, 0.020, 0.014], 0.25), ([0.018, 0.018, 0.030], 0.5), ([0.030, 0.015, 0.018], 0.12)] {
         let c = condition(half, mass, 0.6, 20.0);
         sim.reset(&c).unwrap();
@@ -46,8 +78,7 @@ fn resting_box_support_force_equals_weight() {
     }
 }
 
-#[test]
-fn joint_torque_gives_the_acceleration_the_mass_matrix_predicts() {
+fn joint_torque_gives_the_acceleration_the_mass_matrix_predicts(kind: BackendKind) {
     // One 2 ms step from rest: Δq̇ / dt = (M + dt D)⁻¹ (τ − g(q)); damping is implicit in both
     // MuJoCo's Euler integrator and rapier. Dry friction is removed so the relation is linear.
     let mut robot = vtlift_sim::assets::panda();
@@ -55,7 +86,7 @@ fn joint_torque_gives_the_acceleration_the_mass_matrix_predicts() {
         j.friction = 0.0;
     }
     let model = RobotModel::new(robot.clone(), scene::robot_base());
-    let mut be = RapierBackend::new(robot).unwrap();
+    let mut be = backend::create_with(kind, robot).unwrap();
     let c = base_condition();
     let g = Vector3::from(scene::GRAVITY);
     let mut rng = vtlift_rng::Rng::for_purpose(5, "torque-test");
@@ -93,9 +124,8 @@ fn joint_torque_gives_the_acceleration_the_mass_matrix_predicts() {
     }
 }
 
-#[test]
-fn osc_holds_the_reset_pose_and_tracks_a_vertical_step() {
-    let mut sim = Sim::new(BackendKind::Rapier).unwrap();
+fn osc_holds_the_reset_pose_and_tracks_a_vertical_step(kind: BackendKind) {
+    let mut sim = Sim::new(kind).unwrap();
     sim.reset(&base_condition()).unwrap();
     let p0 = sim.grip_site_pose().translation.vector;
     // 2 s of zero actions (each re-targets the current pose, as robosuite's "achieved" goals).
@@ -117,10 +147,9 @@ fn osc_holds_the_reset_pose_and_tracks_a_vertical_step() {
     assert!(err < 3e-3, "tracking error after 1 s: {err} m");
 }
 
-#[test]
-fn squeeze_normal_force_equals_the_actuator_force() {
+fn squeeze_normal_force_equals_the_actuator_force(kind: BackendKind) {
     // A finger pressing a box at rest: per-finger normal = min(cap, kp (q − target)) within 2%.
-    let mut sim = Sim::new(BackendKind::Rapier).unwrap();
+    let mut sim = Sim::new(kind).unwrap();
     for cap in [6.0, 12.0, 20.0] {
         let c = condition(LEGACY, 0.12, 0.75, cap);
         experiments::approach(&mut sim, &c).unwrap();
@@ -149,12 +178,11 @@ fn squeeze_normal_force_equals_the_actuator_force() {
     }
 }
 
-#[test]
-fn a_lifted_box_hangs_on_finger_friction_and_rises_with_the_gripper() {
+fn a_lifted_box_hangs_on_finger_friction_and_rises_with_the_gripper(kind: BackendKind) {
     // Legacy cube, μ = 0.75, cap 12 N, lifted 0.10 m: Σ t1 shear of both fingers = m g within 2%
     // (t1 is world up made perpendicular to the closing axis), and the box rises with the grip
     // site within 2 mm.
-    let mut sim = Sim::new(BackendKind::Rapier).unwrap();
+    let mut sim = Sim::new(kind).unwrap();
     let c = condition(LEGACY, 0.12, 0.75, 12.0);
     let trace = experiments::lift(&mut sim, &c, 15, 0.10, 30).unwrap();
     let before = &trace[14];
@@ -171,10 +199,9 @@ fn a_lifted_box_hangs_on_finger_friction_and_rises_with_the_gripper() {
     assert!(tac[0] > 0.98 * 12.0 && tac[3] > 0.98 * 12.0, "squeeze at the cap: {tac:?}");
 }
 
-#[test]
-fn same_condition_gives_byte_identical_substep_traces() {
+fn same_condition_gives_byte_identical_substep_traces(kind: BackendKind) {
     let run = || {
-        let mut sim = Sim::new(BackendKind::Rapier).unwrap();
+        let mut sim = Sim::new(kind).unwrap();
         let c = condition(LEGACY, 0.06, 0.6, 20.0);
         let trace = experiments::lift(&mut sim, &c, 12, 0.05, 5).unwrap();
         let mut bytes = Vec::new();
@@ -193,18 +220,18 @@ fn same_condition_gives_byte_identical_substep_traces() {
     assert!(a == b, "two runs of one condition differ");
 }
 
-#[test]
-fn bad_input_is_a_clear_error() {
+fn bad_input_is_a_clear_error(kind: BackendKind) {
     // Malformed URDF.
     let e = vtlift_sim::urdf::load_urdf_str("<robot name='x'><link name='a'>", "<bad>").unwrap_err();
     assert!(e.to_string().contains("malformed URDF"), "{e}");
     // A robot without the right finger.
     let mut robot = vtlift_sim::assets::panda();
     robot.links.retain(|l| l.name != "panda_rightfinger_tip");
-    let e = RapierBackend::new(robot).err().expect("missing link rejected");
+    let e = backend::create_with(kind, robot).err().expect("missing link rejected");
+    let _ = RapierBackend::new;
     assert!(e.to_string().contains("panda_rightfinger_tip"), "{e}");
     // A negative mass in a condition.
-    let mut sim = Sim::new(BackendKind::Rapier).unwrap();
+    let mut sim = Sim::new(kind).unwrap();
     let mut c = base_condition();
     c.mass = -0.1;
     let e = sim.reset(&c).unwrap_err();
@@ -218,10 +245,9 @@ fn bad_input_is_a_clear_error() {
     assert_eq!(sim.actions_done(), 0, "a rejected action moves nothing");
 }
 
-#[test]
-fn a_blown_up_simulation_is_reported() {
+fn a_blown_up_simulation_is_reported(kind: BackendKind) {
     // Absurd torques throw the arm; the backend must say so instead of returning NaNs.
-    let mut sim = Sim::new(BackendKind::Rapier).unwrap();
+    let mut sim = Sim::new(kind).unwrap();
     sim.reset(&base_condition()).unwrap();
     let mut err = None;
     for _ in 0..2000 {

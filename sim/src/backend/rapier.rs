@@ -13,6 +13,9 @@
 //! explicitly every substep, force = clip(kp (target − q), ±cap), as MuJoCo evaluates a
 //! position actuator without velocity gain.
 //!
+//! The finger pads are compliant: each pad rides on its finger through a sprung prismatic dof
+//! along the closing axis (hidden from [`Backend::qpos`], see [`RapierParams::pad_stiffness`]).
+//!
 //! Contacts: Coulomb friction (the default "simplified" model never reports tangential
 //! impulses), impulses read from the solver manifolds after every 0.002 s step and divided by
 //! the step (rapier ≥ 0.35.2 reports step totals). Contact softness is one global spring for
@@ -35,7 +38,8 @@ pub struct RapierParams {
     /// physics contracts hold at 1, and each extra substep re-assembles the 9-dof multibody mass
     /// matrix, the dominant cost).
     pub solver_iterations: usize,
-    /// Contact spring between two moving bodies, natural frequency (Hz; default 120).
+    /// Contact spring between two moving bodies (pads and box), natural frequency (Hz;
+    /// default 120, stiff: the compliance of a grasp lives in the pads, see `pad_stiffness`).
     pub contact_hz: f64,
     /// Damping ratio of that spring (default 10, rapier's overdamped default).
     pub contact_damping_ratio: f64,
@@ -45,6 +49,25 @@ pub struct RapierParams {
     pub static_contact_damping_ratio: f64,
     /// Velocity scale v₀ of the regularised dry joint friction (m/s or rad/s; default 0.005).
     pub friction_loss_velocity: f64,
+    /// Projected Gauss–Seidel sweeps per internal substep (rapier
+    /// `num_internal_pgs_iterations`; default 1).
+    pub pgs_iterations: usize,
+    /// Solve friction in the biased (position-correcting) pass too (rapier
+    /// `friction_in_bias_pass`; default false).
+    pub friction_in_bias_pass: bool,
+    /// Stiffness of the compliant finger pads along the closing axis (N/m; default 17,500,
+    /// robosuite's 1.14 mm pad penetration at 20 N; 0 welds the pads to the fingers).
+    ///
+    /// Why pads: MuJoCo's soft pad contact (mixed solref 0.015 s, 0.75) decelerates a closing
+    /// finger over several milliseconds, while rapier's rigid contact stops it within one
+    /// substep, turning every finger impact into an 8–10 N substep spike MuJoCo never shows.
+    /// Softening rapier's one global contact spring instead lets the box sink millimetres
+    /// into the fingers and tilt. A sprung pad (an implicit spring-damper dof between finger
+    /// and pad, a rigid pad–box contact) reproduces both: 90% outcome agreement and a 0.14 N
+    /// median peak difference with MuJoCo on 60 FFB episodes (`sim/CALIBRATION.md`).
+    pub pad_stiffness: f64,
+    /// Damping of the compliant pads (N s/m; default 150).
+    pub pad_damping: f64,
 }
 
 impl Default for RapierParams {
@@ -56,6 +79,10 @@ impl Default for RapierParams {
             static_contact_hz: 240.0,
             static_contact_damping_ratio: 10.0,
             friction_loss_velocity: 0.005,
+            pgs_iterations: 1,
+            friction_in_bias_pass: false,
+            pad_stiffness: 17_500.0,
+            pad_damping: 150.0,
         }
     }
 }
@@ -195,6 +222,8 @@ impl RapierBackend {
         let ip = &mut pw.integration_parameters;
         ip.dt = scene::TIMESTEP_S as f32;
         ip.num_solver_iterations = self.params.solver_iterations;
+        ip.num_internal_pgs_iterations = self.params.pgs_iterations.max(1);
+        ip.friction_in_bias_pass = self.params.friction_in_bias_pass;
         ip.friction_model = FrictionModel::Coulomb;
         ip.contact_softness = SpringCoefficients {
             natural_frequency: self.params.contact_hz as f32,
@@ -262,9 +291,10 @@ impl RapierBackend {
         let n = desc.links.len();
         // group[i] = the link whose rapier body carries link i.
         let mut group = vec![0usize; n];
+        let compliant = |i: usize| self.params.pad_stiffness > 0.0 && scene::PAD_LINKS.contains(&desc.links[i].name.as_str());
         for i in 1..n {
             let j = &desc.joints[desc.links[i].parent_joint.expect("non-root link has a joint")];
-            group[i] = if j.kind == JointKind::Fixed { group[j.parent] } else { i };
+            group[i] = if j.kind == JointKind::Fixed && !compliant(i) { group[j.parent] } else { i };
         }
         let mut handles: Vec<Option<RigidBodyHandle>> = vec![None; n];
         let mut robot_bodies = Vec::new();
@@ -365,25 +395,35 @@ impl RapierBackend {
 
         // Movable joints.
         let mut dofs = Vec::new();
+        let mut pads = Vec::new();
         let mut joint_handles = Vec::new();
         for (ji, j) in desc.joints.iter().enumerate() {
-            if j.kind == JointKind::Fixed {
+            let pad = j.kind == JointKind::Fixed && compliant(j.child);
+            if j.kind == JointKind::Fixed && !pad {
                 continue;
             }
             let g_parent = group[j.parent];
             let parent_in_group = kin.pose(g_parent).inverse() * kin.pose(j.parent);
-            let axis = j.axis.into_inner();
+            // A compliant pad slides along its finger's closing axis, expressed in the pad frame.
+            let axis = if pad {
+                let finger_joint = &desc.joints[desc.links[j.parent].parent_joint.expect("pad's finger has a joint")];
+                j.origin.rotation.inverse() * finger_joint.axis.into_inner()
+            } else {
+                j.axis.into_inner()
+            };
+            let kind = if pad { JointKind::Prismatic } else { j.kind };
+            let limits = if pad { [-0.004, 0.004] } else { j.limits };
             let align = Rotation::from_rotation_arc(Vector::X, v3(&axis).normalize());
             let frame1 = pose(&(parent_in_group * j.origin));
             let frame1 = Pose::from_parts(frame1.translation, frame1.rotation * align);
             let frame2 = Pose::from_rotation(align);
-            let (mask, axis_id) = match j.kind {
+            let (mask, axis_id) = match kind {
                 JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
                 _ => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
             };
             let mut b = GenericJointBuilder::new(mask).local_frame1(frame1).local_frame2(frame2).contacts_enabled(false);
-            if j.limits[0].is_finite() && j.limits[1].is_finite() {
-                b = b.limits(axis_id, [j.limits[0] as f32, j.limits[1] as f32]);
+            if limits[0].is_finite() && limits[1].is_finite() {
+                b = b.limits(axis_id, [limits[0] as f32, limits[1] as f32]);
             }
             let parent = handles[g_parent].expect("group root has a body");
             let child = handles[j.child].expect("movable-joint child is a group root");
@@ -391,8 +431,12 @@ impl RapierBackend {
                 .multibody_joints
                 .insert(parent, child, b.build(), true)
                 .ok_or_else(|| SimError::Engine { engine: "rapier", message: format!("joint `{}` would close a loop", j.name) })?;
-            joint_handles.push((ji, jh));
-            dofs.push(Dof { kind: j.kind, child, parent, axis_local: axis, assembly: 0, friction_loss: j.friction });
+            if pad {
+                pads.push(child);
+            } else {
+                joint_handles.push((ji, jh));
+                dofs.push(Dof { kind: j.kind, child, parent, axis_local: axis, assembly: 0, friction_loss: j.friction });
+            }
         }
         let multibody_of = dofs[0].child;
         // rapier settles multibody topology (dof layout, link masses) inside a step; a step of
@@ -413,8 +457,15 @@ impl RapierBackend {
                 mb.damping_mut()[a] = j.damping as f32;
                 mb.armature_mut()[a] = j.armature as f32;
             }
-            if mb.ndofs() != dofs.len() {
-                return Err(SimError::Engine { engine: "rapier", message: format!("multibody has {} dofs, expected {}", mb.ndofs(), dofs.len()) });
+            for &child in &pads {
+                let lid = mb.links().position(|l| l.rigid_body_handle() == child).expect("pad link in multibody");
+                let a = mb.link(lid).expect("link").assembly_id();
+                mb.damping_mut()[a] = self.params.pad_damping as f32;
+                // Implicit spring on the pad's linear X coordinate, rest at the welded pose.
+                mb.link_mut(lid).expect("link").joint.set_spring(0, self.params.pad_stiffness as f32, 0.0);
+            }
+            if mb.ndofs() != dofs.len() + pads.len() {
+                return Err(SimError::Engine { engine: "rapier", message: format!("multibody has {} dofs, expected {}", mb.ndofs(), dofs.len() + pads.len()) });
             }
             let mut disp = vec![0.0f32; mb.ndofs()];
             for (d, dof) in dofs.iter().enumerate() {

@@ -5,7 +5,7 @@
 //! (as robosuite recompiles on a geometry change). The arm torques go to `qfrc_applied`; the
 //! fingers are MuJoCo position actuators (kp 1000, force range ±cap). Contacts on the box are
 //! read with `mj_contactForce` after every `mj_step`, exactly as the study did.
-use super::{MjError, MjSim, ObjKind};
+use super::{MjError, MjSim, MjWarning, ObjKind};
 use crate::backend::{collision, Backend, CubeContact, Partner};
 use crate::condition::Condition;
 use crate::error::{check_finite, Result, SimError};
@@ -145,7 +145,17 @@ impl Backend for MujocoBackend {
 
     fn step(&mut self) -> Result<()> {
         let m = self.m_mut();
+        let before = [MjWarning::BadQpos, MjWarning::BadQvel, MjWarning::BadQacc].map(|w| m.sim.warning_count(w));
+        let t_before = m.sim.time();
         m.sim.step().map_err(|e| SimError::Diverged { time_s: m.sim.time(), detail: e.to_string() })?;
+        // MuJoCo resets the state itself on a NaN or huge qpos/qvel/qacc and only warns.
+        let after = [MjWarning::BadQpos, MjWarning::BadQvel, MjWarning::BadQacc].map(|w| m.sim.warning_count(w));
+        // (A reset also clears the counters before counting, so time running backwards is the
+        // tell-tale when a counter was already non-zero.)
+        if let Some(k) = (0..3).find(|&k| after[k] > before[k] || (after[k] > 0 && m.sim.time() < t_before)) {
+            let what = ["qpos", "qvel", "qacc"][k];
+            return Err(SimError::Diverged { time_s: m.sim.time(), detail: format!("MuJoCo found a bad {what} and reset the state") });
+        }
         let bad = m.sim.qpos().iter().chain(m.sim.qvel().iter()).position(|v| !v.is_finite());
         if let Some(i) = bad {
             return Err(SimError::Diverged { time_s: m.sim.time(), detail: format!("state component {i} is not finite") });
