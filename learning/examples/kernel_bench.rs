@@ -79,6 +79,20 @@ fn main() {
         let dyt = vec![0.5; g.pixels() * g.c_pad()];
         let mut dwp = vec![0.0; wp.len()];
         let tw = time(10, || conv::weight_grad_image(&g, &x, &dyt, &mut dwp));
+        if conv::wide_applies(&g) {
+            let mut xs = Vec::new();
+            conv::split_image(&g, &x, &mut xs);
+            let ts = time(10, || conv::split_image(&g, &x, &mut xs));
+            let tf = time(10, || {
+                conv::forward_image_split(&g, &xs, &wp, &b, true, &mut out)
+            });
+            println!(
+                "  wide: split {:.1} us, fwd {:.1} us {:.1} GFLOP/s",
+                ts * 1e6,
+                tf * 1e6,
+                flops / tf / 1e9
+            );
+        }
         println!(
             "{:?}: fwd {:.1} us {:.1} GFLOP/s (ref {:.1}), wgrad {:.1} us {:.1} GFLOP/s",
             (g.c_in, g.h, g.kh, g.stride),

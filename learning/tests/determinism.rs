@@ -12,11 +12,14 @@ use vtlift_rng::Rng;
 fn train(seed: u64, par: Par) -> Vec<u32> {
     let mut rng = Rng::for_purpose(seed, "determinism/init");
     let mut ps = ParamStore::new();
-    let conv = Conv2d::new(&mut ps, "conv", 3, 16, 5, 2, &mut rng);
+    // 64×64 → 29×29 with k7 s2 as the study's first layer (wide forward kernel), then a
+    // k5 s2 layer with an input gradient.
+    let conv = Conv2d::new(&mut ps, "conv", 3, 16, 7, 2, &mut rng);
+    let conv2 = Conv2d::new(&mut ps, "conv2", 16, 16, 5, 2, &mut rng);
     let head = mlp(
         &mut ps,
         "head",
-        16 * 6 * 6,
+        16 * 13 * 13,
         &[64],
         16,
         Some(Activation::SimNorm(8)),
@@ -33,19 +36,18 @@ fn train(seed: u64, par: Par) -> Vec<u32> {
     let mut data = Rng::for_purpose(seed, "determinism/data");
     for _ in 0..4 {
         let n = 12;
-        let bytes: Vec<u8> = (0..n * 3 * 16 * 16)
+        let bytes: Vec<u8> = (0..n * 3 * 64 * 64)
             .map(|_| data.below(256) as u8)
             .collect();
-        let images = ImageBatch::new([n, 3, 16, 16], bytes).unwrap();
+        let images = ImageBatch::new([n, 3, 64, 64], bytes).unwrap();
         let pixels = PixelMap {
             shift: Some(ImageShift::random(n, 2, &mut data)),
             ..PixelMap::tdmpc2()
         };
         let target = Tensor::from_fn(&[n, 16], |_| data.next_f32() / 8.0);
         let g = Graph::new(par);
-        let h = conv
-            .forward_pixels(&g, &ps, &images, &pixels, true)
-            .flatten(1);
+        let h = conv.forward_pixels(&g, &ps, &images, &pixels, true);
+        let h = conv2.forward(&ps, h, true).flatten(1);
         let loss = head.forward(&ps, h).mse_loss(g.constant(target));
         let mut grads = g.backward(loss);
         drop(g);

@@ -235,7 +235,12 @@ fn convolutions_with_stride() {
         (2, 11, 3, 5, 2),
         (1, 6, 2, 2, 3),
     ] {
-        let x = rand(&[if cin == 16 { 1 } else { 2 }, cin, h, h], -1.0, 1.0, 24);
+        let x = rand(
+            &[if cin == 16 || h > 12 { 1 } else { 2 }, cin, h, h],
+            -1.0,
+            1.0,
+            24,
+        );
         let w = rand(&[cout, cin, k, k], -0.5, 0.5, 25);
         let b = rand(&[cout], -0.5, 0.5, 26);
         ok(check(
@@ -269,6 +274,61 @@ fn convolutions_with_stride() {
     for v in [xv, wv, bv] {
         assert!(grads.of(v).unwrap().data().iter().all(|d| d.abs() < 1e-5));
     }
+}
+
+/// `conv2d_pixels` equals shifting and scaling by hand followed by an f32 convolution.
+fn pixels_match_manual(
+    n: usize,
+    c: usize,
+    hw: usize,
+    k: usize,
+    stride: usize,
+    pad: usize,
+    seed: u64,
+) {
+    let mut r = Rng::for_purpose(seed, "pixels-manual");
+    let bytes: Vec<u8> = (0..n * c * hw * hw).map(|_| r.below(256) as u8).collect();
+    let images = ImageBatch::new([n, c, hw, hw], bytes).unwrap();
+    let shift = ImageShift::random(n, pad, &mut r);
+    let pixels = PixelMap {
+        divisor: 255.0,
+        offset: -0.5,
+        shift: Some(shift.clone()),
+    };
+    let mut manual = vec![0.0f32; n * c * hw * hw];
+    for i in 0..n {
+        let [dx, dy] = shift.shifts[i];
+        for ch in 0..c {
+            for y in 0..hw {
+                for x in 0..hw {
+                    let sy = (y as isize + dy as isize - pad as isize).clamp(0, hw as isize - 1)
+                        as usize;
+                    let sx = (x as isize + dx as isize - pad as isize).clamp(0, hw as isize - 1)
+                        as usize;
+                    manual[((i * c + ch) * hw + y) * hw + x] =
+                        images.data()[((i * c + ch) * hw + sy) * hw + sx] as f32 / 255.0 - 0.5;
+                }
+            }
+        }
+    }
+    let w = rand(&[4, c, k, k], -0.5, 0.5, seed + 1);
+    let b = rand(&[4], -0.5, 0.5, seed + 2);
+    let g = Graph::no_grad(vtlift_learning::Par::Seq);
+    let (wv, bv) = (g.constant(w), g.constant(b));
+    let a = g.conv2d_pixels(&images, &pixels, wv, Some(bv), stride, true);
+    let m = g
+        .constant(Tensor::new(&[n, c, hw, hw], manual).unwrap())
+        .conv2d_relu(wv, Some(bv), stride);
+    assert_eq!(a.to_vec(), m.to_vec());
+}
+
+#[test]
+fn pixel_convolution_equals_manual_shift_then_convolution() {
+    pixels_match_manual(2, 3, 10, 3, 2, 2, 40);
+    // Wide outputs (≥ 12 columns), odd and even widths, both strides.
+    pixels_match_manual(3, 9, 64, 7, 2, 3, 41);
+    pixels_match_manual(2, 2, 31, 5, 2, 3, 42);
+    pixels_match_manual(2, 2, 20, 3, 1, 1, 43);
 }
 
 #[test]

@@ -458,8 +458,32 @@ fn cpu_snapshot() -> Option<(f64, f64)> {
     Some((busy, (utime + stime) / TICK))
 }
 
-/// Times `f`: warm-up, then repeats of `steps` calls; repeats disturbed by other processes
-/// are redone. Returns (seconds per call: best, median, log).
+/// Share of the machine's CPU time used by other processes between two snapshots.
+fn foreign_share(a: (f64, f64), b: (f64, f64), wall: f64, ncpu: f64) -> f64 {
+    ((b.0 - a.0) - (b.1 - a.1)).max(0.0) / (wall * ncpu)
+}
+
+/// Waits (up to two minutes) until other processes use at most `MAX_FOREIGN` of the CPUs
+/// over half a second, like the torch script's `wait_for_quiet`.
+fn wait_for_quiet(ncpu: f64) {
+    let deadline = Instant::now() + std::time::Duration::from_secs(120);
+    loop {
+        let (Some(a), t) = (cpu_snapshot(), Instant::now()) else {
+            return;
+        };
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        let Some(b) = cpu_snapshot() else { return };
+        if foreign_share(a, b, t.elapsed().as_secs_f64(), ncpu) <= MAX_FOREIGN
+            || Instant::now() > deadline
+        {
+            return;
+        }
+    }
+}
+
+/// Times `f`: warm-up, then repeats of `steps` calls, each after waiting for a quiet
+/// machine; repeats disturbed by other processes are redone. Returns (seconds per call:
+/// best, median, log).
 fn time_it(
     steps: usize,
     mut f: impl FnMut() -> BenchResult<()>,
@@ -472,6 +496,7 @@ fn time_it(
     let mut clean = Vec::new();
     let mut all = Vec::new();
     while clean.len() < REPEATS && all.len() < 3 * REPEATS {
+        wait_for_quiet(ncpu);
         f()?;
         let a = cpu_snapshot();
         let t = Instant::now();
@@ -480,7 +505,7 @@ fn time_it(
         }
         let wall = t.elapsed().as_secs_f64();
         let foreign = match (a, cpu_snapshot()) {
-            (Some(a), Some(b)) => ((b.0 - a.0) - (b.1 - a.1)).max(0.0) / (wall * ncpu),
+            (Some(a), Some(b)) => foreign_share(a, b, wall, ncpu),
             _ => 0.0,
         };
         let per = wall / steps.max(1) as f64;

@@ -15,6 +15,8 @@
 #[cfg(target_arch = "x86_64")]
 mod avx512;
 pub mod reference;
+#[cfg(target_arch = "x86_64")]
+mod wide;
 
 /// Output channels per weight block (one AVX-512 register of f32).
 pub const LANES: usize = 16;
@@ -227,6 +229,80 @@ pub fn input_grad_image(
     reference::input_grad_image(g, dyt, w, scratch, dx);
 }
 
+/// True when the wide-output forward kernel (pixels along the vector lanes, on a
+/// phase-split input) runs for this geometry: AVX-512, stride 1 or 2, ≥ 24 output columns.
+/// Callers then use [`split_image`] and [`forward_image_split`] instead of
+/// [`forward_image`].
+pub fn wide_applies(g: &ConvGeom) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        g.is_valid()
+            && crate::kernels::simd::level() == crate::kernels::simd::Level::Avx512
+            && wide::applies(g)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = g;
+        false
+    }
+}
+
+/// Length of a phase-split image (see [`split_image`]).
+pub fn split_len(g: &ConvGeom) -> usize {
+    g.c_in * g.h * g.stride * g.w.div_ceil(g.stride) + 64
+}
+
+#[track_caller]
+fn assert_wide(g: &ConvGeom) {
+    assert!(wide_applies(g), "wide conv kernels do not apply to {g:?}");
+}
+
+/// Splits one input row by column phase: `dst[φ·⌈w/s⌉ + m] = src[s·m + φ]` (zeros past
+/// the row), `dst` of length `s·⌈w/s⌉`.
+///
+/// # Panics
+/// If [`wide_applies`] is false or the lengths do not fit.
+pub fn split_row(g: &ConvGeom, src: &[f32], dst: &mut [f32]) {
+    assert_wide(g);
+    let wp = g.w.div_ceil(g.stride);
+    assert!(src.len() == g.w && dst.len() >= g.stride * wp);
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: AVX-512F is available (wide_applies).
+    unsafe {
+        wide::split_row(src, g.stride, wp, dst)
+    };
+}
+
+/// Splits an NCHW image (one of the batch) into the phase layout of the wide kernels.
+pub fn split_image(g: &ConvGeom, x: &[f32], xs: &mut Vec<f32>) {
+    assert_wide(g);
+    assert!(x.len() >= g.in_len());
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: AVX-512F is available (wide_applies).
+    unsafe {
+        wide::split_image(g, x, xs)
+    };
+}
+
+/// [`forward_image`] on a split image.
+pub fn forward_image_split(
+    g: &ConvGeom,
+    xs: &[f32],
+    wp: &[f32],
+    bias: &[f32],
+    relu: bool,
+    out: &mut [f32],
+) {
+    assert_wide(g);
+    assert!(xs.len() >= split_len(g) && wp.len() >= g.blocks() * g.k() * LANES);
+    assert!(bias.len() >= g.c_out && out.len() >= g.out_len());
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: AVX-512F is available and the lengths were checked.
+    unsafe {
+        wide::forward_image(g, xs, wp, bias, relu, out)
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -292,6 +368,54 @@ mod tests {
         (0..n)
             .map(|i| (i as f32 * 0.7 + seed).sin() * 1.3)
             .collect()
+    }
+
+    #[test]
+    fn wide_kernels_match_naive() {
+        for &(c_in, h, w, c_out, kh, kw, stride) in &[
+            (9, 64, 64, 16, 7, 7, 2),
+            (3, 40, 37, 20, 3, 3, 1),
+            (2, 33, 70, 5, 5, 5, 2),
+            (1, 30, 28, 3, 4, 3, 1),
+            (2, 60, 90, 17, 2, 6, 2),
+        ] {
+            let g = ConvGeom {
+                c_in,
+                h,
+                w,
+                c_out,
+                kh,
+                kw,
+                stride,
+            };
+            if !wide_applies(&g) {
+                assert!(
+                    crate::kernels::simd::level() != crate::kernels::simd::Level::Avx512,
+                    "{g:?}"
+                );
+                continue;
+            }
+            let x = vals(g.in_len(), 0.2);
+            let wt = vals(c_out * g.k(), 0.6);
+            let b = vals(c_out, 1.1);
+            let mut xs = Vec::new();
+            split_image(&g, &x, &mut xs);
+            assert_eq!(xs.len(), split_len(&g));
+            let want = naive(&g, &x, &wt, &b);
+            for relu in [false, true] {
+                let mut out = vec![f32::NAN; g.out_len()];
+                forward_image_split(&g, &xs, &pack_weight(&g, &wt), &b, relu, &mut out);
+                for i in 0..out.len() {
+                    let wv = if relu { want[i].max(0.0) } else { want[i] };
+                    let tol = 1e-4 * (1.0 + wv.abs()) * (g.k() as f32).sqrt();
+                    assert!(
+                        (out[i] - wv).abs() < tol,
+                        "{g:?} wide fwd {i}: {} vs {wv}",
+                        out[i]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -17,6 +17,9 @@ use crate::graph::{BackwardCtx, Graph, Op, Var};
 use crate::kernels::conv::{self as k, ConvGeom, LANES};
 use crate::tensor::{ImageBatch, Tensor};
 
+mod source;
+use source::{Scratch, Source};
+
 /// Images per block of the weight-gradient sum (fixed, for thread-count independence).
 const GRAD_BLOCK: usize = 4;
 
@@ -72,77 +75,6 @@ impl PixelMap {
     }
 }
 
-enum Source {
-    F32(Tensor),
-    Pixels {
-        images: ImageBatch,
-        divisor: f32,
-        offset: f32,
-        shift: Option<ImageShift>,
-    },
-}
-
-crate::multiversion! {
-    /// `dst[i] = src[i] / divisor + offset`.
-    fn convert_bytes(src: &[u8], dst: &mut [f32], divisor: f32, offset: f32) {
-        for (d, &b) in dst.iter_mut().zip(src) {
-            *d = b as f32 / divisor + offset;
-        }
-    }
-}
-
-impl Source {
-    /// The f32 image `n`, either borrowed or converted into `scratch`.
-    fn image<'a>(&'a self, n: usize, g: &ConvGeom, scratch: &'a mut Vec<f32>) -> &'a [f32] {
-        let len = g.in_len();
-        match self {
-            Source::F32(t) => &t.data()[n * len..(n + 1) * len],
-            Source::Pixels {
-                images,
-                divisor,
-                offset,
-                shift,
-            } => {
-                scratch.resize(len, 0.0);
-                let src = &images.data()[n * len..(n + 1) * len];
-                let (h, w, div, off) = (g.h, g.w, *divisor, *offset);
-                match shift {
-                    None => convert_bytes(src, scratch, div, off),
-                    Some(s) => {
-                        let [dx, dy] = s.shifts[n];
-                        let p = s.pad as isize;
-                        // Source column of output column x is clamp(x + dx − pad): a
-                        // replicated left edge, a contiguous middle and a replicated right edge.
-                        let sh = dx as isize - p;
-                        let lo = (-sh).clamp(0, w as isize) as usize;
-                        let hi = (w as isize - sh).clamp(lo as isize, w as isize) as usize;
-                        for c in 0..g.c_in {
-                            for y in 0..h {
-                                let sy = (y as isize + dy as isize - p).clamp(0, h as isize - 1)
-                                    as usize;
-                                let srow = &src[(c * h + sy) * w..(c * h + sy + 1) * w];
-                                let drow = &mut scratch[(c * h + y) * w..(c * h + y + 1) * w];
-                                let first = srow[0] as f32 / div + off;
-                                let last = srow[w - 1] as f32 / div + off;
-                                drow[..lo].fill(first);
-                                let s0 = (lo as isize + sh) as usize;
-                                convert_bytes(
-                                    &srow[s0..s0 + (hi - lo)],
-                                    &mut drow[lo..hi],
-                                    div,
-                                    off,
-                                );
-                                drow[hi..].fill(last);
-                            }
-                        }
-                    }
-                }
-                scratch
-            }
-        }
-    }
-}
-
 struct Conv {
     geom: ConvGeom,
     n: usize,
@@ -165,17 +97,23 @@ fn run_forward(
     let zero = vec![0.0; geom.c_out];
     let bias = b.map_or(zero.as_slice(), |t| t.data());
     let ol = geom.out_len();
+    let wide = k::wide_applies(geom);
     let mut out = vec![0.0f32; n * ol];
-    let work = |scratch: &mut Vec<f32>, (i, o): (usize, &mut [f32])| {
-        let x = source.image(i, geom, scratch);
-        k::forward_image(geom, x, &wp, bias, relu, o);
+    let work = |scratch: &mut Scratch, (i, o): (usize, &mut [f32])| {
+        if wide {
+            let xs = source.image_split(i, geom, scratch);
+            k::forward_image_split(geom, xs, &wp, bias, relu, o);
+        } else {
+            let x = source.image(i, geom, &mut scratch.image);
+            k::forward_image(geom, x, &wp, bias, relu, o);
+        }
     };
     if matches!(par, Par::Rayon(t) if t.get() > 1) && n > 1 {
         out.par_chunks_mut(ol)
             .enumerate()
-            .for_each_init(Vec::new, work);
+            .for_each_init(Scratch::default, work);
     } else {
-        let mut scratch = Vec::new();
+        let mut scratch = Scratch::default();
         out.chunks_mut(ol)
             .enumerate()
             .for_each(|item| work(&mut scratch, item));
@@ -198,14 +136,14 @@ fn grad_block(
     let mut dwp = vec![0.0f32; g.blocks() * g.k() * LANES];
     let mut db = vec![0.0f32; g.c_out];
     let mut dyt = vec![0.0f32; pix * cp];
-    let mut scratch = Vec::new();
+    let mut scratch = Scratch::default();
     let mut igrad_scratch = Vec::new();
     let start = block * GRAD_BLOCK;
     for n in start..(start + GRAD_BLOCK).min(conv.n) {
         let gyn = &gy.data()[n * ol..(n + 1) * ol];
         let yn = &y.data()[n * ol..(n + 1) * ol];
         k::output_grad_to_pixel_major(g, gyn, yn, conv.relu, &mut dyt, &mut db);
-        let x = conv.source.image(n, g, &mut scratch);
+        let x = conv.source.image(n, g, &mut scratch.image);
         k::weight_grad_image(g, x, &dyt, &mut dwp);
         if let Some(dx) = dx.as_deref_mut() {
             let off = (n - start) * il;

@@ -1,0 +1,260 @@
+//! AVX-512 kernels for wide outputs (≥ 12 pixels per row), with output pixels along the
+//! vector lanes.
+//!
+//! The input is first split by column phase (`x[c][y][s·m + φ]` → `xs[c][y][φ][m]`) so
+//! that 16 consecutive output pixels of one tap are 16 consecutive floats. A register tile
+//! holds R rows × V vectors of 16 pixels × C output channels; per tap it loads R·V input
+//! vectors and C broadcast weights for R·V·C FMAs (24 FMAs per 10 loads for the study's
+//! first layer), against one load per FMA for the pixel-tile kernel. (The same idea for
+//! the weight gradient measured slower than the pixel-tile kernel here, so only the
+//! forward pass has a wide form.)
+
+use std::arch::x86_64::*;
+
+use super::{ConvGeom, LANES};
+
+/// Floats of padding after a split image, so that full-vector loads past a row end stay
+/// inside the buffer (their extra lanes are never stored or are masked).
+pub(super) const SPLIT_PAD: usize = 64;
+
+/// Phase-row width `⌈w / s⌉` of the split layout.
+pub(super) fn split_width(g: &ConvGeom) -> usize {
+    g.w.div_ceil(g.stride)
+}
+
+/// Elements of one split image, padding included.
+pub(super) fn split_len(g: &ConvGeom) -> usize {
+    g.c_in * g.h * g.stride * split_width(g) + SPLIT_PAD
+}
+
+/// True when the wide kernel handles this geometry: at least 24 output columns (rows of
+/// 13 pixels fill 13 of 16 lanes and measured no faster than the pixel-tile kernel).
+pub(super) fn applies(g: &ConvGeom) -> bool {
+    matches!(g.stride, 1 | 2) && g.ow() >= 24
+}
+
+fn lanes(n: usize) -> __mmask16 {
+    if n >= 16 {
+        0xffff
+    } else {
+        ((1u32 << n) - 1) as __mmask16
+    }
+}
+
+/// Splits one input row `src` (length w) into `dst[φ·wp + m] = src[s·m + φ]` (zero where
+/// `s·m + φ ≥ w`), `dst` of length `s·wp`.
+#[target_feature(enable = "avx512f")]
+pub(super) fn split_row(src: &[f32], s: usize, wp: usize, dst: &mut [f32]) {
+    let w = src.len();
+    if s == 1 {
+        dst[..w].copy_from_slice(src);
+        dst[w..wp].fill(0.0);
+        return;
+    }
+    if s == 2 {
+        let even = _mm512_set_epi32(30, 28, 26, 24, 22, 20, 18, 16, 14, 12, 10, 8, 6, 4, 2, 0);
+        let odd = _mm512_set_epi32(31, 29, 27, 25, 23, 21, 19, 17, 15, 13, 11, 9, 7, 5, 3, 1);
+        let mut m = 0;
+        while 2 * m < w {
+            let n = (w - 2 * m).min(32);
+            // SAFETY: the masks keep the loads inside the n floats left of `src` and the
+            // stores inside each phase row (m + ⌈n/2⌉ ≤ wp).
+            unsafe {
+                let a = _mm512_maskz_loadu_ps(lanes(n), src[2 * m..].as_ptr());
+                let b = _mm512_maskz_loadu_ps(
+                    lanes(n.saturating_sub(16)),
+                    src.as_ptr().add((2 * m + 16).min(w)),
+                );
+                let e = _mm512_permutex2var_ps(a, even, b);
+                let o = _mm512_permutex2var_ps(a, odd, b);
+                _mm512_mask_storeu_ps(dst[m..].as_mut_ptr(), lanes(n.div_ceil(2)), e);
+                _mm512_mask_storeu_ps(dst[wp + m..].as_mut_ptr(), lanes(n / 2), o);
+            }
+            m += 16;
+        }
+        for ph in 0..2 {
+            let filled = (w + 1 - ph) / 2;
+            dst[ph * wp + filled..(ph + 1) * wp].fill(0.0);
+        }
+        return;
+    }
+    for ph in 0..s {
+        for m in 0..wp {
+            let c = s * m + ph;
+            dst[ph * wp + m] = if c < w { src[c] } else { 0.0 };
+        }
+    }
+}
+
+/// Splits a whole NCHW image `x` into `xs` (resized to [`split_len`]).
+#[target_feature(enable = "avx512f")]
+pub(super) fn split_image(g: &ConvGeom, x: &[f32], xs: &mut Vec<f32>) {
+    let (s, wp) = (g.stride, split_width(g));
+    xs.resize(split_len(g), 0.0);
+    for r in 0..g.c_in * g.h {
+        split_row(
+            &x[r * g.w..(r + 1) * g.w],
+            s,
+            wp,
+            &mut xs[r * s * wp..(r + 1) * s * wp],
+        );
+    }
+    let n = xs.len();
+    xs[n - SPLIT_PAD..].fill(0.0);
+}
+
+/// R output rows × V vectors × C channels, starting at row `oy`, column `ox0`, channel
+/// `co` of the block whose packed weights start at `w`.
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn fwd_tile<const R: usize, const V: usize, const C: usize, const S: usize>(
+    xs: *const f32,
+    g: &ConvGeom,
+    oy: usize,
+    ox0: usize,
+    co: usize,
+    w: *const f32,
+    bias: &[f32; LANES],
+    relu: bool,
+    out: *mut f32,
+) {
+    let (wp, ow, pix) = (split_width(g), g.ow(), g.pixels());
+    let pitch = S * wp;
+    let plane = g.h * pitch;
+    let mut acc = [[[_mm512_setzero_ps(); C]; V]; R];
+    for c in 0..C {
+        let b = _mm512_set1_ps(bias[co + c]);
+        for row in acc.iter_mut() {
+            for vec in row.iter_mut() {
+                vec[c] = b;
+            }
+        }
+    }
+    // SAFETY (whole body): the caller checked the geometry, that `xs` is a split image of
+    // it (with padding for loads past a row end), that `w` holds the block's k taps × 16
+    // and that rows oy..oy+R, columns ox0..ox0+16V (masked to ow) of channels co..co+C of
+    // `out` exist.
+    unsafe {
+        let mut wt = w.add(co);
+        for ci in 0..g.c_in {
+            for ky in 0..g.kh {
+                let base = xs.add(ci * plane + (oy * S + ky) * pitch + ox0);
+                for kx in 0..g.kw {
+                    let off = (kx % S) * wp + kx / S;
+                    let mut xv = [[_mm512_setzero_ps(); V]; R];
+                    for (r, row) in xv.iter_mut().enumerate() {
+                        for (v, x) in row.iter_mut().enumerate() {
+                            *x = _mm512_loadu_ps(base.add(r * S * pitch + off + 16 * v));
+                        }
+                    }
+                    for c in 0..C {
+                        let wb = _mm512_set1_ps(*wt.add(c));
+                        for r in 0..R {
+                            for v in 0..V {
+                                acc[r][v][c] = _mm512_fmadd_ps(xv[r][v], wb, acc[r][v][c]);
+                            }
+                        }
+                    }
+                    wt = wt.add(LANES);
+                }
+            }
+        }
+        let zero = _mm512_setzero_ps();
+        for r in 0..R {
+            for v in 0..V {
+                let m = lanes(ow.saturating_sub(ox0 + 16 * v));
+                for c in 0..C {
+                    let a = if relu {
+                        _mm512_max_ps(acc[r][v][c], zero)
+                    } else {
+                        acc[r][v][c]
+                    };
+                    _mm512_mask_storeu_ps(
+                        out.add((co + c) * pix + (oy + r) * ow + ox0 + 16 * v),
+                        m,
+                        a,
+                    );
+                }
+            }
+        }
+    }
+}
+
+macro_rules! fwd_c {
+    ($r:literal, $v:literal, $c:expr, $s:literal, $($a:expr),*) => {
+        match $c {
+            6 => fwd_tile::<$r, $v, 6, $s>($($a),*),
+            4 => fwd_tile::<$r, $v, 4, $s>($($a),*),
+            2 => fwd_tile::<$r, $v, 2, $s>($($a),*),
+            _ => fwd_tile::<$r, $v, 1, $s>($($a),*),
+        }
+    };
+}
+
+macro_rules! fwd_rv {
+    ($r:expr, $v:expr, $c:expr, $s:literal, $($a:expr),*) => {
+        match ($r, $v) {
+            (2, 2) => fwd_c!(2, 2, $c, $s, $($a),*),
+            (1, 2) => fwd_c!(1, 2, $c, $s, $($a),*),
+            (4, 1) => fwd_c!(4, 1, $c, $s, $($a),*),
+            (3, 1) => fwd_c!(3, 1, $c, $s, $($a),*),
+            (2, 1) => fwd_c!(2, 1, $c, $s, $($a),*),
+            _ => fwd_c!(1, 1, $c, $s, $($a),*),
+        }
+    };
+}
+
+/// Channels per register tile: groups of 6, then 4, 2, 1.
+fn channel_group(left: usize) -> usize {
+    match left {
+        6.. => 6,
+        4 | 5 => 4,
+        2 | 3 => 2,
+        _ => 1,
+    }
+}
+
+/// Forward convolution of one split image `xs` (see [`super::forward_image`]).
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn forward_image(
+    g: &ConvGeom,
+    xs: &[f32],
+    wp: &[f32],
+    bias: &[f32],
+    relu: bool,
+    out: &mut [f32],
+) {
+    let (oh, ow, k) = (g.oh(), g.ow(), g.k());
+    for cb in 0..g.blocks() {
+        let nvalid = LANES.min(g.c_out - cb * LANES);
+        let mut bb = [0.0f32; LANES];
+        bb[..nvalid].copy_from_slice(&bias[cb * LANES..cb * LANES + nvalid]);
+        let wb = wp[cb * k * LANES..(cb + 1) * k * LANES].as_ptr();
+        let ob = out[cb * LANES * g.pixels()..].as_mut_ptr();
+        let mut ox0 = 0;
+        while ox0 < ow {
+            let v = if ow - ox0 > 16 { 2 } else { 1 };
+            let rmax = if v == 2 { 2 } else { 4 };
+            let mut oy = 0;
+            while oy < oh {
+                let r = rmax.min(oh - oy);
+                let mut co = 0;
+                while co < nvalid {
+                    let c = channel_group(nvalid - co);
+                    let xp = xs.as_ptr();
+                    // SAFETY: the tile lies inside the output; see `fwd_tile`.
+                    unsafe {
+                        if g.stride == 2 {
+                            fwd_rv!(r, v, c, 2, xp, g, oy, ox0, co, wb, &bb, relu, ob);
+                        } else {
+                            fwd_rv!(r, v, c, 1, xp, g, oy, ox0, co, wb, &bb, relu, ob);
+                        }
+                    }
+                    co += c;
+                }
+                oy += r;
+            }
+            ox0 += 16 * v;
+        }
+    }
+}
