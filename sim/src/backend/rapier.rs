@@ -34,9 +34,9 @@ use rapier3d::utils::OrthonormalBasis;
 /// Solver settings of the rapier backend; the defaults are what the study presets use.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RapierParams {
-    /// Internal solver substeps per 0.002 s step (rapier `num_solver_iterations`; default 2: the
-    /// physics contracts hold at 1, and each extra substep re-assembles the 9-dof multibody mass
-    /// matrix, the dominant cost).
+    /// Internal solver substeps per 0.002 s step (rapier `num_solver_iterations`; default 1:
+    /// with the compliant pads 1 and 2 agree equally well with MuJoCo, and each substep
+    /// re-assembles the 11-dof multibody mass matrix, the dominant cost).
     pub solver_iterations: usize,
     /// Contact spring between two moving bodies (pads and box), natural frequency (Hz;
     /// default 120, stiff: the compliance of a grasp lives in the pads, see `pad_stiffness`).
@@ -68,12 +68,15 @@ pub struct RapierParams {
     pub pad_stiffness: f64,
     /// Damping of the compliant pads (N s/m; default 150).
     pub pad_damping: f64,
+    /// Distance below which rapier builds (speculative) contact constraints (m; default 0.002,
+    /// rapier's 0.02 doubles the pad constraints with the finger bodies 3 mm behind them).
+    pub prediction_distance: f64,
 }
 
 impl Default for RapierParams {
     fn default() -> Self {
         RapierParams {
-            solver_iterations: 2,
+            solver_iterations: 1,
             contact_hz: 120.0,
             contact_damping_ratio: 10.0,
             static_contact_hz: 240.0,
@@ -83,6 +86,7 @@ impl Default for RapierParams {
             friction_in_bias_pass: false,
             pad_stiffness: 17_500.0,
             pad_damping: 150.0,
+            prediction_distance: 0.002,
         }
     }
 }
@@ -224,6 +228,7 @@ impl RapierBackend {
         ip.num_solver_iterations = self.params.solver_iterations;
         ip.num_internal_pgs_iterations = self.params.pgs_iterations.max(1);
         ip.friction_in_bias_pass = self.params.friction_in_bias_pass;
+        ip.normalized_prediction_distance = self.params.prediction_distance as f32;
         ip.friction_model = FrictionModel::Coulomb;
         ip.contact_softness = SpringCoefficients {
             natural_frequency: self.params.contact_hz as f32,
@@ -647,6 +652,11 @@ impl Backend for RapierBackend {
                     let idx = sc.contact_indices()[0] as usize;
                     let Some(pt) = m.points.get(idx) else { continue };
                     let lam = pt.data.impulse as f64;
+                    // Speculative contacts (separated, no impulse) are not contacts; MuJoCo
+                    // reports only touching pairs.
+                    if lam <= 0.0 && sc.dist > 0.0 {
+                        continue;
+                    }
                     let ti = pt.data.tangent_impulse;
                     let normal = nv3(dir1) * s;
                     let shear = (nv3(t1) * ti.x as f64 + nv3(t2) * ti.y as f64) * s;
