@@ -96,7 +96,15 @@ fn bench_env(kind: BackendKind, episodes: usize) -> Result<f64> {
     for c in conds.iter().take(episodes) {
         let mut p = policy::fixed("ffb").expect("ffb exists");
         // `trajectory: true` keeps the camera on for every observation, as a recording run does.
-        run_episode(&mut env, p.as_mut(), c, RunOptions { trajectory: true, ..Default::default() })?;
+        run_episode(
+            &mut env,
+            p.as_mut(),
+            c,
+            RunOptions {
+                trajectory: true,
+                ..Default::default()
+            },
+        )?;
     }
     Ok((episodes * vtlift_sim::protocol::HORIZON) as f64 / t0.elapsed().as_secs_f64())
 }
@@ -113,10 +121,19 @@ pub fn run(args: BenchArgs) -> Result<()> {
             out.insert("substeps_per_s".into(), rapier["substeps_per_s"].clone());
             out.insert("actions_per_s".into(), rapier["actions_per_s"].clone());
             let sps = rapier["substeps_per_s"].as_f64().unwrap_or(0.0);
-            out.insert("ratio_vs_mujoco_raw_step_reference".into(), json!(sps / MUJOCO_RAW_GRASP_STEPS_PER_S));
-            out.insert("mujoco_raw_grasp_steps_per_s_reference".into(), json!(MUJOCO_RAW_GRASP_STEPS_PER_S));
+            out.insert(
+                "ratio_vs_mujoco_raw_step_reference".into(),
+                json!(sps / MUJOCO_RAW_GRASP_STEPS_PER_S),
+            );
+            out.insert(
+                "mujoco_raw_grasp_steps_per_s_reference".into(),
+                json!(MUJOCO_RAW_GRASP_STEPS_PER_S),
+            );
             if per.len() > 1 {
-                out.insert("mujoco_substeps_per_s".into(), per[1]["substeps_per_s"].clone());
+                out.insert(
+                    "mujoco_substeps_per_s".into(),
+                    per[1]["substeps_per_s"].clone(),
+                );
                 let m = per[1]["substeps_per_s"].as_f64().unwrap_or(1.0);
                 out.insert("ratio_rapier_vs_mujoco_same_harness".into(), json!(sps / m));
             }
@@ -129,16 +146,30 @@ pub fn run(args: BenchArgs) -> Result<()> {
             let r = bench_env(BackendKind::Rapier, episodes)?;
             out.insert("rapier_actions_per_s".into(), json!(r));
             if cfg!(feature = "mujoco") {
-                out.insert("mujoco_actions_per_s".into(), json!(bench_env(BackendKind::Mujoco, episodes)?));
+                out.insert(
+                    "mujoco_actions_per_s".into(),
+                    json!(bench_env(BackendKind::Mujoco, episodes)?),
+                );
             }
             let [lo, hi] = STUDY_PYTHON_ENV_ACTIONS_PER_S;
-            out.insert("study_python_actions_per_s_reference".into(), json!([lo, hi]));
+            out.insert(
+                "study_python_actions_per_s_reference".into(),
+                json!([lo, hi]),
+            );
             out.insert("ratio_vs_study_python".into(), json!([r / hi, r / lo]));
-            out.insert("render_frames_per_s".into(), json!(vtlift_sim::render::bench_frames_per_s(500)));
+            out.insert(
+                "render_frames_per_s".into(),
+                json!(vtlift_sim::render::bench_frames_per_s(500)),
+            );
             print_json(&Value::Object(out), json)
         }
-        BenchWhat::Learning { json, steps, threads } => {
-            let report = vtlift_models::bench::learning_bench(steps, threads).map_err(anyhow::Error::msg)?;
+        BenchWhat::Learning {
+            json,
+            steps,
+            threads,
+        } => {
+            let report =
+                vtlift_models::bench::learning_bench(steps, threads).map_err(anyhow::Error::msg)?;
             print_json(&report, json)
         }
     }

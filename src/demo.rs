@@ -19,12 +19,36 @@ pub struct DemoArgs {
 }
 
 pub fn run(args: DemoArgs) -> Result<()> {
-    let kind = BackendKind::parse(&args.backend).ok_or_else(|| anyhow::anyhow!("unknown backend `{}`", args.backend))?;
+    let kind = BackendKind::parse(&args.backend)
+        .ok_or_else(|| anyhow::anyhow!("unknown backend `{}`", args.backend))?;
     let mut env = LiftEnv::new(kind, false)?;
-    let conds: Vec<_> = study_test_conditions().into_iter().filter(|c| c.index < args.per_domain).collect();
-    println!("vtlift demo: {} study test condition(s) x {} fixed controllers on {}", conds.len(), policy::FIXED_METHODS.len(), kind.name());
-    println!("{:<18} {:<15} {:>5} {:>5} {:>5} | {:<15} {:>4} {:>4} {:>4} {:>8} {:>8} {:>8} {:>8} {:>7}",
-        "condition", "box", "m kg", "mu", "cap N", "method", "J", "L", "V", "peak N", "setup N", "interv N", "lower N", "max h m");
+    let conds: Vec<_> = study_test_conditions()
+        .into_iter()
+        .filter(|c| c.index < args.per_domain)
+        .collect();
+    println!(
+        "vtlift demo: {} study test condition(s) x {} fixed controllers on {}",
+        conds.len(),
+        policy::FIXED_METHODS.len(),
+        kind.name()
+    );
+    println!(
+        "{:<18} {:<15} {:>5} {:>5} {:>5} | {:<15} {:>4} {:>4} {:>4} {:>8} {:>8} {:>8} {:>8} {:>7}",
+        "condition",
+        "box",
+        "m kg",
+        "mu",
+        "cap N",
+        "method",
+        "J",
+        "L",
+        "V",
+        "peak N",
+        "setup N",
+        "interv N",
+        "lower N",
+        "max h m"
+    );
     for c in &conds {
         for m in policy::FIXED_METHODS {
             let mut p = policy::fixed(m).expect("fixed method");

@@ -7,7 +7,11 @@ mod protocol_cmd;
 mod sim_cmd;
 
 #[derive(Parser)]
-#[command(name = "vtlift", version, about = "A pure-Rust laboratory for visuotactile robot lifting")]
+#[command(
+    name = "vtlift",
+    version,
+    about = "A pure-Rust laboratory for visuotactile robot lifting"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

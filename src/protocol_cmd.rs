@@ -41,27 +41,49 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     let ms = methods::resolve(&a.methods)?;
     let conds = conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
     let kind = backend(&a.backend)?;
-    let cfg = runner::RunConfig { backend: kind, out_dir: a.out.clone(), threads: a.threads, progress: !a.quiet };
+    let cfg = runner::RunConfig {
+        backend: kind,
+        out_dir: a.out.clone(),
+        threads: a.threads,
+        progress: !a.quiet,
+    };
     let t0 = std::time::Instant::now();
     let records = runner::run_protocol(&ms, &conds, &cfg)?;
-    eprintln!("{} executions in {:.1} s", records.len(), t0.elapsed().as_secs_f64());
+    eprintln!(
+        "{} executions in {:.1} s",
+        records.len(),
+        t0.elapsed().as_secs_f64()
+    );
     write_tables(&records, &a.out, kind.name(), a.resamples)
 }
 
 /// Table 1 and the contrasts from records: printed, and written as md/csv/tex into `out`.
-pub fn write_tables(records: &[vtlift_sim::episode::EpisodeRecord], out: &std::path::Path, backend: &str, resamples: usize) -> Result<()> {
+pub fn write_tables(
+    records: &[vtlift_sim::episode::EpisodeRecord],
+    out: &std::path::Path,
+    backend: &str,
+    resamples: usize,
+) -> Result<()> {
     let groups = table1::group_outcomes(records);
     let t1 = table1::table1(&groups, backend);
     let names: Vec<String> = groups.keys().cloned().collect();
     let mut pairs = Vec::new();
     for i in 0..names.len() {
         for j in 0..names.len() {
-            if i != j && (names[i] != "script") && (names[j] == "script" || names[j] == "ffb" || names[j].starts_with("reactive")) {
+            if i != j
+                && (names[i] != "script")
+                && (names[j] == "script" || names[j] == "ffb" || names[j].starts_with("reactive"))
+            {
                 pairs.push((names[i].clone(), names[j].clone()));
             }
         }
     }
-    let t3 = table1::contrast_table(&groups, &pairs, resamples, vtlift_eval::stats::bootstrap::STUDY_BOOTSTRAP_SEED);
+    let t3 = table1::contrast_table(
+        &groups,
+        &pairs,
+        resamples,
+        vtlift_eval::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
+    );
     println!("{}", t1.to_markdown());
     println!("{}", t3.to_markdown());
     for (name, t) in [("table1", &t1), ("contrasts", &t3)] {
@@ -98,22 +120,35 @@ pub struct EpisodeArgs {
 }
 
 pub fn episode(a: EpisodeArgs) -> Result<()> {
-    let domain = Domain::parse(&a.domain).with_context(|| format!("unknown domain `{}`", a.domain))?;
+    let domain =
+        Domain::parse(&a.domain).with_context(|| format!("unknown domain `{}`", a.domain))?;
     let c = vtlift_sim::condition::study_test_conditions()
         .into_iter()
         .find(|c| c.domain == domain && c.index == a.index)
         .with_context(|| format!("no study condition {}:{}", a.domain, a.index))?;
-    let m = methods::resolve(&a.method)?.pop().context("no method given")?;
+    let m = methods::resolve(&a.method)?
+        .pop()
+        .context("no method given")?;
     let mut env = LiftEnv::new(backend(&a.backend)?, false)?;
     let mut p = m.policy();
     let want_traj = a.record.is_some() || a.frames.is_some();
-    let ep = run_episode(&mut env, p.as_mut(), &c, RunOptions { trajectory: want_traj, group: Some(m.group.clone()), ..Default::default() })?;
+    let ep = run_episode(
+        &mut env,
+        p.as_mut(),
+        &c,
+        RunOptions {
+            trajectory: want_traj,
+            group: Some(m.group.clone()),
+            ..Default::default()
+        },
+    )?;
     if let (Some(path), Some(t)) = (&a.record, &ep.trajectory) {
         vtlift_sim::record::write_mcap(t, path)?;
         eprintln!("recorded {}", path.display());
     }
     if let (Some(dir), Some(t)) = (&a.frames, &ep.trajectory) {
-        let n = vtlift_eval::frames::write_frames(dir, &t.observations).map_err(anyhow::Error::msg)?;
+        let n =
+            vtlift_eval::frames::write_frames(dir, &t.observations).map_err(anyhow::Error::msg)?;
         eprintln!("wrote {n} frames to {}", dir.display());
     }
     if a.json {
@@ -153,7 +188,11 @@ pub fn collection_conditions(preset: &str) -> Result<Vec<vtlift_sim::condition::
     Ok(match preset {
         "study" => all,
         "smoke" | "quick" => {
-            let per = if preset == "smoke" { [4, 2, 2] } else { [24, 6, 6] };
+            let per = if preset == "smoke" {
+                [4, 2, 2]
+            } else {
+                [24, 6, 6]
+            };
             ["train", "val", "calibration"]
                 .iter()
                 .zip(per)
@@ -167,8 +206,15 @@ pub fn collection_conditions(preset: &str) -> Result<Vec<vtlift_sim::condition::
 pub fn collect_cmd(a: CollectArgs) -> Result<()> {
     let conds = collection_conditions(&a.preset)?;
     let t0 = std::time::Instant::now();
-    let recs = collect::collect(&conds, &a.out, backend(&a.backend)?, a.threads, !a.quiet).map_err(anyhow::Error::msg)?;
+    let recs = collect::collect(&conds, &a.out, backend(&a.backend)?, a.threads, !a.quiet)
+        .map_err(anyhow::Error::msg)?;
     let lifted = recs.iter().filter(|r| r.outcome.strict_lift).count();
-    eprintln!("{} episodes in {} ({} strict lifts) in {:.1} s", recs.len(), a.out.display(), lifted, t0.elapsed().as_secs_f64());
+    eprintln!(
+        "{} episodes in {} ({} strict lifts) in {:.1} s",
+        recs.len(),
+        a.out.display(),
+        lifted,
+        t0.elapsed().as_secs_f64()
+    );
     Ok(())
 }

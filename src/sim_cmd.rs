@@ -36,7 +36,8 @@ impl SceneArgs {
     pub fn condition(&self) -> Result<Condition> {
         let mut c = parse_condition_ref(&self.condition)?;
         if let Some(g) = &self.geometry {
-            c.half_size = sampler::geometry_half(g).with_context(|| format!("unknown geometry `{g}`"))?;
+            c.half_size =
+                sampler::geometry_half(g).with_context(|| format!("unknown geometry `{g}`"))?;
             c.geometry = g.clone();
         }
         if let Some(m) = self.mass {
@@ -55,15 +56,22 @@ impl SceneArgs {
 
     /// The backend kind.
     pub fn backend(&self) -> Result<BackendKind> {
-        BackendKind::parse(&self.backend).with_context(|| format!("unknown backend `{}` (rapier or mujoco)", self.backend))
+        BackendKind::parse(&self.backend)
+            .with_context(|| format!("unknown backend `{}` (rapier or mujoco)", self.backend))
     }
 }
 
 /// Parses DOMAIN:INDEX into a study test condition.
 pub fn parse_condition_ref(s: &str) -> Result<Condition> {
-    let (d, i) = s.split_once(':').with_context(|| format!("`{s}`: expected DOMAIN:INDEX, e.g. id:0"))?;
-    let domain = Domain::parse(d).with_context(|| format!("unknown domain `{d}` (id, geometry_ood, physics_ood, combined_ood)"))?;
-    let index: usize = i.parse().with_context(|| format!("`{i}` is not an index"))?;
+    let (d, i) = s
+        .split_once(':')
+        .with_context(|| format!("`{s}`: expected DOMAIN:INDEX, e.g. id:0"))?;
+    let domain = Domain::parse(d).with_context(|| {
+        format!("unknown domain `{d}` (id, geometry_ood, physics_ood, combined_ood)")
+    })?;
+    let index: usize = i
+        .parse()
+        .with_context(|| format!("`{i}` is not an index"))?;
     study_test_conditions()
         .into_iter()
         .find(|c| c.domain == domain && c.index == index)
@@ -115,7 +123,12 @@ enum SimWhat {
 
 pub fn run(args: SimArgs) -> Result<()> {
     match args.what {
-        SimWhat::Hold { scene, rate, actions, json } => {
+        SimWhat::Hold {
+            scene,
+            rate,
+            actions,
+            json,
+        } => {
             let c = scene.condition()?;
             let mut sim = Sim::new(scene.backend()?)?;
             let trace = experiments::hold(&mut sim, &c, rate, actions)?;
@@ -129,18 +142,52 @@ pub fn run(args: SimArgs) -> Result<()> {
                         })
                     })
                     .collect();
-                println!("{}", serde_json::to_string_pretty(&json!({"condition": c, "backend": sim.backend().name(), "substeps": subs}))?);
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(
+                        &json!({"condition": c, "backend": sim.backend().name(), "substeps": subs})
+                    )?
+                );
             } else {
-                println!("{} on {}: {} box, m {} kg, mu {}, cap {} N", sim.backend().name(), c.episode_id, c.geometry, c.mass, c.friction, c.actuator_cap);
-                println!("{:>4} {:>9} {:>9} {:>9} {:>9} {:>9}", "t", "F1 n (N)", "F2 n (N)", "peak (N)", "support", "fingers");
+                println!(
+                    "{} on {}: {} box, m {} kg, mu {}, cap {} N",
+                    sim.backend().name(),
+                    c.episode_id,
+                    c.geometry,
+                    c.mass,
+                    c.friction,
+                    c.actuator_cap
+                );
+                println!(
+                    "{:>4} {:>9} {:>9} {:>9} {:>9} {:>9}",
+                    "t", "F1 n (N)", "F2 n (N)", "peak (N)", "support", "fingers"
+                );
                 for a in &trace {
                     let last = a.substep_tactile_n.last().copied().unwrap_or([0.0; 6]);
-                    let peak = a.substep_tactile_n.iter().map(|v| v[0].max(v[3])).fold(0.0, f64::max);
-                    println!("{:>4} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>+.4}/{:>+.4}", a.t, last[0], last[3], peak, a.substep_support_n.last().unwrap_or(&0.0), a.finger_q_m[0], a.finger_q_m[1]);
+                    let peak = a
+                        .substep_tactile_n
+                        .iter()
+                        .map(|v| v[0].max(v[3]))
+                        .fold(0.0, f64::max);
+                    println!(
+                        "{:>4} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>+.4}/{:>+.4}",
+                        a.t,
+                        last[0],
+                        last[3],
+                        peak,
+                        a.substep_support_n.last().unwrap_or(&0.0),
+                        a.finger_q_m[0],
+                        a.finger_q_m[1]
+                    );
                 }
             }
         }
-        SimWhat::Lift { scene, height, hold, json } => {
+        SimWhat::Lift {
+            scene,
+            height,
+            hold,
+            json,
+        } => {
             let c = scene.condition()?;
             let mut sim = Sim::new(scene.backend()?)?;
             let trace = experiments::lift(&mut sim, &c, 15, height, hold)?;
@@ -157,7 +204,10 @@ pub fn run(args: SimArgs) -> Result<()> {
                 "lifted": last.substep_support_n.iter().all(|s| *s == 0.0),
             });
             if json {
-                println!("{}", serde_json::to_string_pretty(&json!({"summary": summary, "trace": trace}))?);
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&json!({"summary": summary, "trace": trace}))?
+                );
             } else {
                 println!("{}", serde_json::to_string_pretty(&summary)?);
             }
@@ -167,7 +217,10 @@ pub fn run(args: SimArgs) -> Result<()> {
             if scene.backend != "rapier" && scene.backend != "mujoco" {
                 bail!("unknown backend `{}`", scene.backend);
             }
-            print!("{}", vtlift_sim::mjcf::scene_xml(&vtlift_sim::assets::panda(), &c));
+            print!(
+                "{}",
+                vtlift_sim::mjcf::scene_xml(&vtlift_sim::assets::panda(), &c)
+            );
         }
     }
     Ok(())

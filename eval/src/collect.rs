@@ -29,21 +29,39 @@ pub fn controller(c: &Condition) -> &'static str {
 
 /// Records every condition (skipping valid existing recordings). Returns the records in
 /// condition order, re-derived from the recordings for skipped episodes.
-pub fn collect(conditions: &[Condition], out: &Path, backend: BackendKind, threads: usize, progress: bool) -> Result<Vec<EpisodeRecord>, String> {
+pub fn collect(
+    conditions: &[Condition],
+    out: &Path,
+    backend: BackendKind,
+    threads: usize,
+    progress: bool,
+) -> Result<Vec<EpisodeRecord>, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let todo: Vec<usize> = (0..conditions.len())
         .filter(|&i| {
             let p = recording_path(out, &conditions[i]);
-            !(p.exists() && record::validate(&p).map(|s| s.episode_id() == conditions[i].episode_id).unwrap_or(false))
+            !(p.exists()
+                && record::validate(&p)
+                    .map(|s| s.episode_id() == conditions[i].episode_id)
+                    .unwrap_or(false))
         })
         .collect();
-    let bar = if progress { ProgressBar::new(todo.len() as u64) } else { ProgressBar::hidden() };
+    let bar = if progress {
+        ProgressBar::new(todo.len() as u64)
+    } else {
+        ProgressBar::hidden()
+    };
     bar.set_style(
-        ProgressStyle::with_template("collecting [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}")
-            .expect("valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "collecting [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
     );
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())?;
     let results: Vec<Result<(), String>> = pool.install(|| {
         todo.par_iter()
             .map_init(
@@ -52,10 +70,22 @@ pub fn collect(conditions: &[Condition], out: &Path, backend: BackendKind, threa
                     let env = env.as_mut().map_err(|e| e.clone())?;
                     let c = &conditions[i];
                     let mut p = policy::fixed(controller(c)).expect("fixed controller");
-                    let ep = run_episode(env, p.as_mut(), c, RunOptions { trajectory: true, ..Default::default() })
-                        .map_err(|e| format!("{}: {e}", c.episode_id))?;
+                    let ep = run_episode(
+                        env,
+                        p.as_mut(),
+                        c,
+                        RunOptions {
+                            trajectory: true,
+                            ..Default::default()
+                        },
+                    )
+                    .map_err(|e| format!("{}: {e}", c.episode_id))?;
                     let path = recording_path(out, c);
-                    record::write_mcap(ep.trajectory.as_ref().expect("trajectory requested"), &path).map_err(|e| e.to_string())?;
+                    record::write_mcap(
+                        ep.trajectory.as_ref().expect("trajectory requested"),
+                        &path,
+                    )
+                    .map_err(|e| e.to_string())?;
                     bar.inc(1);
                     Ok(())
                 },

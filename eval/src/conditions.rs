@@ -9,7 +9,12 @@ use vtlift_sim::protocol::sampler;
 /// - `sample:DOMAIN:FIRST_SEED:COUNT`: new conditions from the sampler;
 /// - a path to a CSV file with the study's columns.
 pub fn resolve(spec: &str) -> Result<Vec<Condition>, String> {
-    let split = |s: &str| condition::study_collection_conditions().into_iter().filter(|c| c.split == s).collect::<Vec<_>>();
+    let split = |s: &str| {
+        condition::study_collection_conditions()
+            .into_iter()
+            .filter(|c| c.split == s)
+            .collect::<Vec<_>>()
+    };
     match spec {
         "study-test" => return Ok(condition::study_test_conditions()),
         "study-branch" => return Ok(condition::study_branch_conditions()),
@@ -21,16 +26,24 @@ pub fn resolve(spec: &str) -> Result<Vec<Condition>, String> {
     }
     if let Some(d) = spec.strip_prefix("study-test:") {
         let domain = Domain::parse(d).ok_or_else(|| format!("unknown domain `{d}`"))?;
-        return Ok(condition::study_test_conditions().into_iter().filter(|c| c.domain == domain).collect());
+        return Ok(condition::study_test_conditions()
+            .into_iter()
+            .filter(|c| c.domain == domain)
+            .collect());
     }
     if let Some(rest) = spec.strip_prefix("sample:") {
         let parts: Vec<&str> = rest.split(':').collect();
         if parts.len() != 3 {
             return Err(format!("`{spec}`: expected sample:DOMAIN:FIRST_SEED:COUNT"));
         }
-        let domain = Domain::parse(parts[0]).ok_or_else(|| format!("unknown domain `{}`", parts[0]))?;
-        let seed: u64 = parts[1].parse().map_err(|_| format!("`{}` is not a seed", parts[1]))?;
-        let count: usize = parts[2].parse().map_err(|_| format!("`{}` is not a count", parts[2]))?;
+        let domain =
+            Domain::parse(parts[0]).ok_or_else(|| format!("unknown domain `{}`", parts[0]))?;
+        let seed: u64 = parts[1]
+            .parse()
+            .map_err(|_| format!("`{}` is not a seed", parts[1]))?;
+        let count: usize = parts[2]
+            .parse()
+            .map_err(|_| format!("`{}` is not a count", parts[2]))?;
         return sampler::sample_domain(domain, seed, count).map_err(|e| e.to_string());
     }
     let path = Path::new(spec);

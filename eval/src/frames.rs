@@ -16,12 +16,16 @@ pub fn png_bytes(rgb: &[u8]) -> Result<Vec<u8>, String> {
 }
 
 /// Writes `frame_000.png` … for every observation that has an image.
-pub fn write_frames(dir: &Path, observations: &[vtlift_sim::env::Observation]) -> Result<usize, String> {
+pub fn write_frames(
+    dir: &Path,
+    observations: &[vtlift_sim::env::Observation],
+) -> Result<usize, String> {
     let mut n = 0;
     for o in observations {
         if let Some(rgb) = &o.rgb {
             let bytes = png_bytes(rgb)?;
-            crate::report::write_atomic(dir.join(format!("frame_{:03}.png", o.i)), &bytes).map_err(|e| e.to_string())?;
+            crate::report::write_atomic(dir.join(format!("frame_{:03}.png", o.i)), &bytes)
+                .map_err(|e| e.to_string())?;
             n += 1;
         }
     }

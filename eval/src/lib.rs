@@ -1,10 +1,10 @@
 //! vtlift experiments.
 #![warn(missing_docs)]
-pub mod report;
-pub mod stats;
-pub mod methods;
-pub mod runner;
-pub mod table1;
-pub mod conditions;
 pub mod collect;
+pub mod conditions;
 pub mod frames;
+pub mod methods;
+pub mod report;
+pub mod runner;
+pub mod stats;
+pub mod table1;

@@ -32,8 +32,16 @@ pub struct Method {
 
 impl Method {
     /// A method from a factory.
-    pub fn new(name: impl Into<String>, group: impl Into<String>, factory: impl Fn() -> Box<dyn Policy> + Send + Sync + 'static) -> Self {
-        Method { name: name.into(), group: group.into(), factory: Box::new(factory) }
+    pub fn new(
+        name: impl Into<String>,
+        group: impl Into<String>,
+        factory: impl Fn() -> Box<dyn Policy> + Send + Sync + 'static,
+    ) -> Self {
+        Method {
+            name: name.into(),
+            group: group.into(),
+            factory: Box::new(factory),
+        }
     }
 
     /// A fresh policy.
@@ -63,7 +71,9 @@ pub fn resolve(list: &str) -> Result<Vec<Method>, MethodError> {
             return Err(MethodError::Unknown(name.into()));
         }
         let n = canonical.to_string();
-        out.push(Method::new(n.clone(), n.clone(), move || policy::fixed(&n).expect("checked above")));
+        out.push(Method::new(n.clone(), n.clone(), move || {
+            policy::fixed(&n).expect("checked above")
+        }));
     }
     Ok(out)
 }

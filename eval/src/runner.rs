@@ -66,7 +66,9 @@ pub struct RunConfig {
 
 /// Path of one episode's record file.
 pub fn record_path(out: &Path, method: &str, episode_id: &str) -> PathBuf {
-    out.join("records").join(method).join(format!("{episode_id}.json"))
+    out.join("records")
+        .join(method)
+        .join(format!("{episode_id}.json"))
 }
 
 fn load_record(path: &Path) -> Option<EpisodeRecord> {
@@ -76,7 +78,11 @@ fn load_record(path: &Path) -> Option<EpisodeRecord> {
 
 /// Runs every method on every condition (skipping finished episodes) and writes
 /// `episodes.jsonl`. Returns the records in protocol order (methods outer, conditions inner).
-pub fn run_protocol(methods: &[Method], conditions: &[Condition], cfg: &RunConfig) -> Result<Vec<EpisodeRecord>, RunError> {
+pub fn run_protocol(
+    methods: &[Method],
+    conditions: &[Condition],
+    cfg: &RunConfig,
+) -> Result<Vec<EpisodeRecord>, RunError> {
     let mut jobs = Vec::new();
     let mut done: Vec<Option<EpisodeRecord>> = Vec::new();
     for (mi, m) in methods.iter().enumerate() {
@@ -85,7 +91,11 @@ pub fn run_protocol(methods: &[Method], conditions: &[Condition], cfg: &RunConfi
             let existing = load_record(&path).filter(|r| r.seed == c.seed && r.method == m.name);
             if let Some(r) = &existing {
                 if r.backend != cfg.backend.name() {
-                    return Err(RunError::Mixed { path, found: r.backend.clone(), expected: cfg.backend.name().into() });
+                    return Err(RunError::Mixed {
+                        path,
+                        found: r.backend.clone(),
+                        expected: cfg.backend.name().into(),
+                    });
                 }
             } else {
                 jobs.push((mi, ci));
@@ -93,17 +103,34 @@ pub fn run_protocol(methods: &[Method], conditions: &[Condition], cfg: &RunConfi
             done.push(existing);
         }
     }
-    let bar = if cfg.progress { ProgressBar::new(jobs.len() as u64) } else { ProgressBar::hidden() };
+    let bar = if cfg.progress {
+        ProgressBar::new(jobs.len() as u64)
+    } else {
+        ProgressBar::hidden()
+    };
     bar.set_style(
-        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}")
-            .expect("valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
     );
-    bar.set_prefix(format!("{} on {}", if jobs.is_empty() { "nothing to run" } else { "running" }, cfg.backend.name()));
+    bar.set_prefix(format!(
+        "{} on {}",
+        if jobs.is_empty() {
+            "nothing to run"
+        } else {
+            "running"
+        },
+        cfg.backend.name()
+    ));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(cfg.threads)
         .build()
-        .map_err(|e| RunError::Io { path: cfg.out_dir.clone(), message: format!("thread pool: {e}") })?;
+        .map_err(|e| RunError::Io {
+            path: cfg.out_dir.clone(),
+            message: format!("thread pool: {e}"),
+        })?;
     let results: Vec<Result<(usize, EpisodeRecord), RunError>> = pool.install(|| {
         jobs.par_iter()
             .map_init(
@@ -112,11 +139,26 @@ pub fn run_protocol(methods: &[Method], conditions: &[Condition], cfg: &RunConfi
                     let env = env.as_mut().map_err(|e| RunError::Sim(e.clone()))?;
                     let (m, c) = (&methods[mi], &conditions[ci]);
                     let mut policy = m.policy();
-                    let ep = run_episode(env, policy.as_mut(), c, RunOptions { group: Some(m.group.clone()), ..Default::default() })
-                        .map_err(|source| RunError::Episode { method: m.name.clone(), episode_id: c.episode_id.clone(), source })?;
+                    let ep = run_episode(
+                        env,
+                        policy.as_mut(),
+                        c,
+                        RunOptions {
+                            group: Some(m.group.clone()),
+                            ..Default::default()
+                        },
+                    )
+                    .map_err(|source| RunError::Episode {
+                        method: m.name.clone(),
+                        episode_id: c.episode_id.clone(),
+                        source,
+                    })?;
                     let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
                     let text = serde_json::to_string_pretty(&ep.record).expect("records serialise");
-                    write_atomic(&path, text.as_bytes()).map_err(|e| RunError::Io { path: path.clone(), message: e.to_string() })?;
+                    write_atomic(&path, text.as_bytes()).map_err(|e| RunError::Io {
+                        path: path.clone(),
+                        message: e.to_string(),
+                    })?;
                     bar.inc(1);
                     Ok((mi * conditions.len() + ci, ep.record))
                 },
@@ -128,25 +170,37 @@ pub fn run_protocol(methods: &[Method], conditions: &[Condition], cfg: &RunConfi
         let (slot, rec) = r?;
         done[slot] = Some(rec);
     }
-    let records: Vec<EpisodeRecord> = done.into_iter().map(|r| r.expect("every slot filled")).collect();
+    let records: Vec<EpisodeRecord> = done
+        .into_iter()
+        .map(|r| r.expect("every slot filled"))
+        .collect();
     let mut jsonl = String::new();
     for r in &records {
         jsonl.push_str(&serde_json::to_string(r).expect("records serialise"));
         jsonl.push('\n');
     }
     let path = cfg.out_dir.join("episodes.jsonl");
-    write_atomic(&path, jsonl.as_bytes()).map_err(|e| RunError::Io { path, message: e.to_string() })?;
+    write_atomic(&path, jsonl.as_bytes()).map_err(|e| RunError::Io {
+        path,
+        message: e.to_string(),
+    })?;
     Ok(records)
 }
 
 /// Reads an `episodes.jsonl` file, naming the line of any malformed row.
 pub fn read_episodes(path: &Path) -> Result<Vec<EpisodeRecord>, RunError> {
-    let text = std::fs::read_to_string(path).map_err(|e| RunError::Io { path: path.into(), message: e.to_string() })?;
+    let text = std::fs::read_to_string(path).map_err(|e| RunError::Io {
+        path: path.into(),
+        message: e.to_string(),
+    })?;
     text.lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
         .map(|(i, l)| {
-            serde_json::from_str(l).map_err(|e| RunError::Io { path: path.into(), message: format!("line {}: {e}", i + 1) })
+            serde_json::from_str(l).map_err(|e| RunError::Io {
+                path: path.into(),
+                message: format!("line {}: {e}", i + 1),
+            })
         })
         .collect()
 }

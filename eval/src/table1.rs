@@ -12,36 +12,289 @@ use std::collections::BTreeMap;
 use vtlift_sim::condition::Domain;
 use vtlift_sim::episode::EpisodeRecord;
 
-/// The study's Table 1 rows: (our group name, study label, n, J/L/V per domain in %).
-pub const STUDY_TABLE1: [(&str, &str, usize, [[f64; 3]; 4]); 14] = [
-    ("wm-bc-v", "WM-BC V", 3, [[27.8, 56.7, 28.9], [5.6, 21.1, 15.6], [14.4, 38.9, 34.4], [4.4, 11.1, 11.1]]),
-    ("wm-bc-vt", "WM-BC VT", 3, [[23.3, 45.6, 35.6], [7.8, 31.1, 32.2], [6.7, 25.6, 40.0], [4.4, 15.6, 32.2]]),
-    ("wm-rl-v", "WM-RL V", 3, [[20.0, 76.7, 75.6], [23.3, 54.4, 50.0], [1.1, 80.0, 97.8], [1.1, 47.8, 76.7]]),
-    ("wm-rl-vt", "WM-RL VT", 3, [[27.8, 83.3, 57.8], [18.9, 70.0, 66.7], [1.1, 50.0, 85.6], [0.0, 45.6, 93.3]]),
-    ("bc-v", "BC V", 3, [[15.6, 56.7, 57.8], [5.6, 11.1, 27.8], [2.2, 13.3, 63.3], [1.1, 8.9, 42.2]]),
-    ("bc-vt", "BC VT", 3, [[15.6, 46.7, 41.1], [11.1, 26.7, 17.8], [6.7, 45.6, 53.3], [4.4, 16.7, 28.9]]),
-    ("iql-v", "IQL V", 3, [[27.8, 72.2, 54.4], [15.6, 42.2, 34.4], [15.6, 36.7, 60.0], [5.6, 31.1, 51.1]]),
-    ("iql-vt", "IQL VT", 3, [[35.6, 82.2, 56.7], [33.3, 72.2, 41.1], [17.8, 61.1, 63.3], [13.3, 61.1, 52.2]]),
-    ("script", "Script", 1, [[16.7, 73.3, 56.7], [23.3, 76.7, 53.3], [6.7, 90.0, 83.3], [3.3, 53.3, 50.0]]),
-    ("ffb", "FFB", 1, [[73.3, 100.0, 26.7], [56.7, 100.0, 43.3], [60.0, 96.7, 40.0], [56.7, 83.3, 40.0]]),
-    ("model-guard", "Model+guard", 3, [[93.3, 100.0, 6.7], [73.3, 100.0, 26.7], [55.6, 67.8, 38.9], [53.3, 56.7, 38.9]]),
-    ("model", "Model", 3, [[93.3, 100.0, 6.7], [73.3, 100.0, 26.7], [55.6, 67.8, 38.9], [53.3, 56.7, 38.9]]),
-    ("reactive-guard", "Reactive+guard", 1, [[73.3, 100.0, 26.7], [56.7, 100.0, 43.3], [60.0, 96.7, 40.0], [70.0, 93.3, 26.7]]),
-    ("reactive", "Reactive", 1, [[73.3, 100.0, 26.7], [56.7, 100.0, 43.3], [60.0, 96.7, 40.0], [70.0, 93.3, 26.7]]),
+/// One row of the study's Table 1.
+#[derive(Clone, Copy, Debug)]
+pub struct StudyRow {
+    /// Our group name.
+    pub group: &'static str,
+    /// The study's label.
+    pub label: &'static str,
+    /// Policies in the group.
+    pub n: usize,
+    /// J/L/V (%) per domain (ID, geometry, physics, combined).
+    pub jlv: [[f64; 3]; 4],
+}
+
+const fn row(group: &'static str, label: &'static str, n: usize, jlv: [[f64; 3]; 4]) -> StudyRow {
+    StudyRow {
+        group,
+        label,
+        n,
+        jlv,
+    }
+}
+
+/// The study's Table 1.
+pub const STUDY_TABLE1: [StudyRow; 14] = [
+    row(
+        "wm-bc-v",
+        "WM-BC V",
+        3,
+        [
+            [27.8, 56.7, 28.9],
+            [5.6, 21.1, 15.6],
+            [14.4, 38.9, 34.4],
+            [4.4, 11.1, 11.1],
+        ],
+    ),
+    row(
+        "wm-bc-vt",
+        "WM-BC VT",
+        3,
+        [
+            [23.3, 45.6, 35.6],
+            [7.8, 31.1, 32.2],
+            [6.7, 25.6, 40.0],
+            [4.4, 15.6, 32.2],
+        ],
+    ),
+    row(
+        "wm-rl-v",
+        "WM-RL V",
+        3,
+        [
+            [20.0, 76.7, 75.6],
+            [23.3, 54.4, 50.0],
+            [1.1, 80.0, 97.8],
+            [1.1, 47.8, 76.7],
+        ],
+    ),
+    row(
+        "wm-rl-vt",
+        "WM-RL VT",
+        3,
+        [
+            [27.8, 83.3, 57.8],
+            [18.9, 70.0, 66.7],
+            [1.1, 50.0, 85.6],
+            [0.0, 45.6, 93.3],
+        ],
+    ),
+    row(
+        "bc-v",
+        "BC V",
+        3,
+        [
+            [15.6, 56.7, 57.8],
+            [5.6, 11.1, 27.8],
+            [2.2, 13.3, 63.3],
+            [1.1, 8.9, 42.2],
+        ],
+    ),
+    row(
+        "bc-vt",
+        "BC VT",
+        3,
+        [
+            [15.6, 46.7, 41.1],
+            [11.1, 26.7, 17.8],
+            [6.7, 45.6, 53.3],
+            [4.4, 16.7, 28.9],
+        ],
+    ),
+    row(
+        "iql-v",
+        "IQL V",
+        3,
+        [
+            [27.8, 72.2, 54.4],
+            [15.6, 42.2, 34.4],
+            [15.6, 36.7, 60.0],
+            [5.6, 31.1, 51.1],
+        ],
+    ),
+    row(
+        "iql-vt",
+        "IQL VT",
+        3,
+        [
+            [35.6, 82.2, 56.7],
+            [33.3, 72.2, 41.1],
+            [17.8, 61.1, 63.3],
+            [13.3, 61.1, 52.2],
+        ],
+    ),
+    row(
+        "script",
+        "Script",
+        1,
+        [
+            [16.7, 73.3, 56.7],
+            [23.3, 76.7, 53.3],
+            [6.7, 90.0, 83.3],
+            [3.3, 53.3, 50.0],
+        ],
+    ),
+    row(
+        "ffb",
+        "FFB",
+        1,
+        [
+            [73.3, 100.0, 26.7],
+            [56.7, 100.0, 43.3],
+            [60.0, 96.7, 40.0],
+            [56.7, 83.3, 40.0],
+        ],
+    ),
+    row(
+        "model-guard",
+        "Model+guard",
+        3,
+        [
+            [93.3, 100.0, 6.7],
+            [73.3, 100.0, 26.7],
+            [55.6, 67.8, 38.9],
+            [53.3, 56.7, 38.9],
+        ],
+    ),
+    row(
+        "model",
+        "Model",
+        3,
+        [
+            [93.3, 100.0, 6.7],
+            [73.3, 100.0, 26.7],
+            [55.6, 67.8, 38.9],
+            [53.3, 56.7, 38.9],
+        ],
+    ),
+    row(
+        "reactive-guard",
+        "Reactive+guard",
+        1,
+        [
+            [73.3, 100.0, 26.7],
+            [56.7, 100.0, 43.3],
+            [60.0, 96.7, 40.0],
+            [70.0, 93.3, 26.7],
+        ],
+    ),
+    row(
+        "reactive",
+        "Reactive",
+        1,
+        [
+            [73.3, 100.0, 26.7],
+            [56.7, 100.0, 43.3],
+            [60.0, 96.7, 40.0],
+            [70.0, 93.3, 26.7],
+        ],
+    ),
 ];
 
-/// The study's ten fixed contrasts (Table 3): (a, b, label, ID (point, lo, hi), pooled).
-pub const STUDY_CONTRASTS: [(&str, &str, &str, [f64; 3], [f64; 3]); 10] = [
-    ("wm-rl-vt", "wm-rl-v", "WM-RL VT − V", [7.8, 1.1, 14.4], [0.6, -2.5, 3.6]),
-    ("iql-vt", "iql-v", "IQL VT − V", [7.8, -2.2, 17.8], [8.9, 4.7, 13.3]),
-    ("wm-rl-vt", "iql-vt", "WM-RL VT − IQL VT", [-7.8, -22.2, 5.6], [-13.1, -18.9, -7.8]),
-    ("model-guard", "reactive-guard", "Model+G − Reactive+G", [20.0, 6.7, 33.4], [3.9, -4.5, 11.7]),
-    ("model-guard", "model", "Model+G − Model", [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
-    ("reactive-guard", "reactive", "Reactive+G − Reactive", [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
-    ("model-guard", "ffb", "Model+G − FFB", [20.0, 6.7, 33.4], [7.2, -0.3, 15.0]),
-    ("wm-rl-v", "wm-bc-v", "WM-RL V − WM-BC V", [-7.8, -20.0, 5.6], [-1.7, -6.4, 3.3]),
-    ("wm-rl-vt", "wm-bc-vt", "WM-RL VT − WM-BC VT", [4.4, -13.3, 20.0], [1.4, -3.9, 6.4]),
-    ("wm-bc-vt", "bc-vt", "WM-BC VT − BC VT", [7.8, -4.4, 22.2], [1.1, -3.1, 5.6]),
+/// One of the study's fixed contrasts (Table 3), in percentage points.
+#[derive(Clone, Copy, Debug)]
+pub struct StudyContrast {
+    /// Minuend group.
+    pub a: &'static str,
+    /// Subtrahend group.
+    pub b: &'static str,
+    /// The study's label.
+    pub label: &'static str,
+    /// ID (point, lo, hi).
+    pub id: [f64; 3],
+    /// Pooled (point, lo, hi).
+    pub pooled: [f64; 3],
+}
+
+const fn contrast_row(
+    a: &'static str,
+    b: &'static str,
+    label: &'static str,
+    id: [f64; 3],
+    pooled: [f64; 3],
+) -> StudyContrast {
+    StudyContrast {
+        a,
+        b,
+        label,
+        id,
+        pooled,
+    }
+}
+
+/// The study's ten fixed contrasts (Table 3).
+pub const STUDY_CONTRASTS: [StudyContrast; 10] = [
+    contrast_row(
+        "wm-rl-vt",
+        "wm-rl-v",
+        "WM-RL VT − V",
+        [7.8, 1.1, 14.4],
+        [0.6, -2.5, 3.6],
+    ),
+    contrast_row(
+        "iql-vt",
+        "iql-v",
+        "IQL VT − V",
+        [7.8, -2.2, 17.8],
+        [8.9, 4.7, 13.3],
+    ),
+    contrast_row(
+        "wm-rl-vt",
+        "iql-vt",
+        "WM-RL VT − IQL VT",
+        [-7.8, -22.2, 5.6],
+        [-13.1, -18.9, -7.8],
+    ),
+    contrast_row(
+        "model-guard",
+        "reactive-guard",
+        "Model+G − Reactive+G",
+        [20.0, 6.7, 33.4],
+        [3.9, -4.5, 11.7],
+    ),
+    contrast_row(
+        "model-guard",
+        "model",
+        "Model+G − Model",
+        [0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0],
+    ),
+    contrast_row(
+        "reactive-guard",
+        "reactive",
+        "Reactive+G − Reactive",
+        [0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0],
+    ),
+    contrast_row(
+        "model-guard",
+        "ffb",
+        "Model+G − FFB",
+        [20.0, 6.7, 33.4],
+        [7.2, -0.3, 15.0],
+    ),
+    contrast_row(
+        "wm-rl-v",
+        "wm-bc-v",
+        "WM-RL V − WM-BC V",
+        [-7.8, -20.0, 5.6],
+        [-1.7, -6.4, 3.3],
+    ),
+    contrast_row(
+        "wm-rl-vt",
+        "wm-bc-vt",
+        "WM-RL VT − WM-BC VT",
+        [4.4, -13.3, 20.0],
+        [1.4, -3.9, 6.4],
+    ),
+    contrast_row(
+        "wm-bc-vt",
+        "bc-vt",
+        "WM-BC VT − BC VT",
+        [7.8, -4.4, 22.2],
+        [1.1, -3.1, 5.6],
+    ),
 ];
 
 /// Per-condition seed-averaged outcomes of one group.
@@ -55,36 +308,62 @@ pub struct GroupOutcomes {
 
 /// Groups the records: group → per-condition mean (J, L, V) over its policies.
 pub fn group_outcomes(records: &[EpisodeRecord]) -> BTreeMap<String, GroupOutcomes> {
-    let mut sums: BTreeMap<String, (BTreeMap<String, ()>, BTreeMap<(Domain, usize), ([f64; 3], usize)>)> = BTreeMap::new();
+    /// Per group: its policies, and per condition the outcome sums and count.
+    #[derive(Default)]
+    struct Acc {
+        methods: std::collections::BTreeSet<String>,
+        conds: BTreeMap<(Domain, usize), ([f64; 3], usize)>,
+    }
+    let mut sums: BTreeMap<String, Acc> = BTreeMap::new();
     for r in records {
         let e = sums.entry(r.group.clone()).or_default();
-        e.0.insert(r.method.clone(), ());
-        let s = e.1.entry((r.domain, r.index)).or_insert(([0.0; 3], 0));
+        e.methods.insert(r.method.clone());
+        let s = e.conds.entry((r.domain, r.index)).or_insert(([0.0; 3], 0));
         let o = &r.outcome;
-        for (k, v) in [o.joint_success, o.strict_lift, o.force_violation].into_iter().enumerate() {
+        for (k, v) in [o.joint_success, o.strict_lift, o.force_violation]
+            .into_iter()
+            .enumerate()
+        {
             s.0[k] += v as u8 as f64;
         }
         s.1 += 1;
     }
     sums.into_iter()
-        .map(|(g, (methods, conds))| {
-            let by_condition = conds.into_iter().map(|(k, (s, n))| (k, s.map(|v| v / n as f64))).collect();
-            (g, GroupOutcomes { n_policies: methods.len(), by_condition })
+        .map(|(g, acc)| {
+            let by_condition = acc
+                .conds
+                .into_iter()
+                .map(|(k, (s, n))| (k, s.map(|v| v / n as f64)))
+                .collect();
+            (
+                g,
+                GroupOutcomes {
+                    n_policies: acc.methods.len(),
+                    by_condition,
+                },
+            )
         })
         .collect()
 }
 
-fn study_row(group: &str) -> Option<&'static (&'static str, &'static str, usize, [[f64; 3]; 4])> {
-    STUDY_TABLE1.iter().find(|r| r.0 == group)
+fn study_row(group: &str) -> Option<&'static StudyRow> {
+    STUDY_TABLE1.iter().find(|r| r.group == group)
 }
 
 /// Display label of a group (the study's when it has one).
 pub fn label(group: &str) -> String {
-    study_row(group).map(|r| r.1.to_string()).unwrap_or_else(|| group.to_string())
+    study_row(group)
+        .map(|r| r.label.to_string())
+        .unwrap_or_else(|| group.to_string())
 }
 
 fn domain_mean(g: &GroupOutcomes, d: Domain) -> Option<[f64; 3]> {
-    let v: Vec<&[f64; 3]> = g.by_condition.iter().filter(|((dd, _), _)| *dd == d).map(|(_, v)| v).collect();
+    let v: Vec<&[f64; 3]> = g
+        .by_condition
+        .iter()
+        .filter(|((dd, _), _)| *dd == d)
+        .map(|(_, v)| v)
+        .collect();
     if v.is_empty() {
         return None;
     }
@@ -101,17 +380,26 @@ pub fn table1(groups: &BTreeMap<String, GroupOutcomes>, backend: &str) -> Table 
     );
     t.label = "tab:control".into();
     let mut order: Vec<&String> = groups.keys().collect();
-    order.sort_by_key(|g| STUDY_TABLE1.iter().position(|r| r.0 == g.as_str()).unwrap_or(usize::MAX));
+    order.sort_by_key(|g| {
+        STUDY_TABLE1
+            .iter()
+            .position(|r| r.group == g.as_str())
+            .unwrap_or(usize::MAX)
+    });
     for g in order {
         let o = &groups[g];
         let mut row = vec![label(g), "vtlift".to_string(), o.n_policies.to_string()];
         for d in Domain::ALL {
-            row.push(domain_mean(o, d).map(|[j, l, v]| fmt_jlv(j, l, v)).unwrap_or_else(|| "–".into()));
+            row.push(
+                domain_mean(o, d)
+                    .map(|[j, l, v]| fmt_jlv(j, l, v))
+                    .unwrap_or_else(|| "–".into()),
+            );
         }
         t.push_row(row);
         if let Some(s) = study_row(g) {
-            let mut row = vec![String::new(), "study".to_string(), s.2.to_string()];
-            for v in s.3 {
+            let mut row = vec![String::new(), "study".to_string(), s.n.to_string()];
+            for v in s.jlv {
                 row.push(format!("{:.1}/{:.1}/{:.1}", v[0], v[1], v[2]));
             }
             t.push_row(row);
@@ -134,9 +422,20 @@ pub struct Contrast {
 }
 
 /// Paired bootstrap contrast of joint success between two groups on their shared conditions.
-pub fn contrast(groups: &BTreeMap<String, GroupOutcomes>, a: &str, b: &str, resamples: usize, seed: u64) -> Option<Contrast> {
+pub fn contrast(
+    groups: &BTreeMap<String, GroupOutcomes>,
+    a: &str,
+    b: &str,
+    resamples: usize,
+    seed: u64,
+) -> Option<Contrast> {
     let (ga, gb) = (groups.get(a)?, groups.get(b)?);
-    let keys: Vec<(Domain, usize)> = ga.by_condition.keys().filter(|k| gb.by_condition.contains_key(k)).copied().collect();
+    let keys: Vec<(Domain, usize)> = ga
+        .by_condition
+        .keys()
+        .filter(|k| gb.by_condition.contains_key(k))
+        .copied()
+        .collect();
     if keys.is_empty() {
         return None;
     }
@@ -151,11 +450,21 @@ pub fn contrast(groups: &BTreeMap<String, GroupOutcomes>, a: &str, b: &str, resa
         Some(plan.diff_ci(&va, &vb, 0.95))
     };
     let id: Vec<_> = keys.iter().filter(|k| k.0 == Domain::Id).copied().collect();
-    Some(Contrast { a: a.into(), b: b.into(), id: est(&id), pooled: est(&keys) })
+    Some(Contrast {
+        a: a.into(),
+        b: b.into(),
+        id: est(&id),
+        pooled: est(&keys),
+    })
 }
 
 /// Table 3: the study's ten contrasts where both groups were run, plus any extra pairs.
-pub fn contrast_table(groups: &BTreeMap<String, GroupOutcomes>, extra: &[(String, String)], resamples: usize, seed: u64) -> Table {
+pub fn contrast_table(
+    groups: &BTreeMap<String, GroupOutcomes>,
+    extra: &[(String, String)],
+    resamples: usize,
+    seed: u64,
+) -> Table {
     let mut t = Table::new(
         "Joint-success contrasts: difference in percentage points [95% CI]",
         "Paired environment bootstrap, 2,000 resamples, seed 20401010, identical draws across methods; pooled numbers stratified by domain. Not multiplicity adjusted.",
@@ -163,27 +472,38 @@ pub fn contrast_table(groups: &BTreeMap<String, GroupOutcomes>, extra: &[(String
     );
     t.label = "tab:contrasts".into();
     let fmt_study = |v: [f64; 3]| format!("{:+.1} [{:+.1}, {:+.1}]", v[0], v[1], v[2]);
-    for (a, b, name, sid, spool) in STUDY_CONTRASTS {
+    for sc in STUDY_CONTRASTS {
+        let (a, b, name, sid, spool) = (sc.a, sc.b, sc.label, sc.id, sc.pooled);
         if let Some(c) = contrast(groups, a, b, resamples, seed) {
             t.push_row([
                 name.to_string(),
-                c.id.as_ref().map(fmt_contrast_pp).unwrap_or_else(|| "–".into()),
+                c.id.as_ref()
+                    .map(fmt_contrast_pp)
+                    .unwrap_or_else(|| "–".into()),
                 fmt_study(sid),
-                c.pooled.as_ref().map(fmt_contrast_pp).unwrap_or_else(|| "–".into()),
+                c.pooled
+                    .as_ref()
+                    .map(fmt_contrast_pp)
+                    .unwrap_or_else(|| "–".into()),
                 fmt_study(spool),
             ]);
         }
     }
     for (a, b) in extra {
-        if STUDY_CONTRASTS.iter().any(|c| c.0 == a && c.1 == b) {
+        if STUDY_CONTRASTS.iter().any(|c| c.a == a && c.b == b) {
             continue;
         }
         if let Some(c) = contrast(groups, a, b, resamples, seed) {
             t.push_row([
                 format!("{} − {}", label(a), label(b)),
-                c.id.as_ref().map(fmt_contrast_pp).unwrap_or_else(|| "–".into()),
+                c.id.as_ref()
+                    .map(fmt_contrast_pp)
+                    .unwrap_or_else(|| "–".into()),
                 "–".into(),
-                c.pooled.as_ref().map(fmt_contrast_pp).unwrap_or_else(|| "–".into()),
+                c.pooled
+                    .as_ref()
+                    .map(fmt_contrast_pp)
+                    .unwrap_or_else(|| "–".into()),
                 "–".into(),
             ]);
         }

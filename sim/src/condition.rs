@@ -21,7 +21,12 @@ pub enum Domain {
 
 impl Domain {
     /// All domains in the study's reporting order.
-    pub const ALL: [Domain; 4] = [Domain::Id, Domain::GeometryOod, Domain::PhysicsOod, Domain::CombinedOod];
+    pub const ALL: [Domain; 4] = [
+        Domain::Id,
+        Domain::GeometryOod,
+        Domain::PhysicsOod,
+        Domain::CombinedOod,
+    ];
 
     /// The study's name (`id`, `geometry_ood`, …).
     pub fn name(self) -> &'static str {
@@ -107,7 +112,8 @@ pub struct Feasibility {
 impl Feasibility {
     /// Whether both screens pass (1e-12 tolerance, as the study).
     pub fn passes(&self) -> bool {
-        self.safety_ratio >= MIN_SAFETY_RATIO - 1e-12 && self.required_aperture_m <= MAX_APERTURE_M + 1e-12
+        self.safety_ratio >= MIN_SAFETY_RATIO - 1e-12
+            && self.required_aperture_m <= MAX_APERTURE_M + 1e-12
     }
 }
 
@@ -117,7 +123,8 @@ impl Condition {
         let [hx, hy, _] = self.half_size;
         let [ox, oy] = self.grasp_offset;
         Feasibility {
-            safety_ratio: 2.0 * self.friction * self.actuator_cap.min(SCREEN_FORCE_CAP) / (self.mass * SCREEN_G),
+            safety_ratio: 2.0 * self.friction * self.actuator_cap.min(SCREEN_FORCE_CAP)
+                / (self.mass * SCREEN_G),
             required_aperture_m: 2.0 * hx.hypot(hy) + 2.0 * ox.hypot(oy) + 0.002,
         }
     }
@@ -147,7 +154,11 @@ impl Condition {
         };
         for (k, h) in self.half_size.iter().enumerate() {
             if !(h.is_finite() && *h > 0.0 && *h < 0.2) {
-                return bad(["half_x", "half_y", "half_z"][k], *h, "must be in (0, 0.2) m");
+                return bad(
+                    ["half_x", "half_y", "half_z"][k],
+                    *h,
+                    "must be in (0, 0.2) m",
+                );
             }
         }
         if !(self.mass.is_finite() && self.mass > 0.0) {
@@ -183,35 +194,76 @@ impl Condition {
         }
         let expect_z = crate::scene::TABLE_TOP_Z + self.half_size[2] + 0.001;
         if (self.cube_init[2] - expect_z).abs() > 1e-6 {
-            return bad("cube_init_z", self.cube_init[2], "must equal 0.8 + half_z + 0.001");
+            return bad(
+                "cube_init_z",
+                self.cube_init[2],
+                "must equal 0.8 + half_z + 0.001",
+            );
         }
         let f = self.feasibility();
         if f.safety_ratio < MIN_SAFETY_RATIO - 1e-12 {
-            return bad("safety_ratio", f.safety_ratio, "infeasible: 2 mu min(8, cap) / (m g) < 1.5");
+            return bad(
+                "safety_ratio",
+                f.safety_ratio,
+                "infeasible: 2 mu min(8, cap) / (m g) < 1.5",
+            );
         }
         if f.required_aperture_m > MAX_APERTURE_M + 1e-12 {
-            return bad("required_aperture_m", f.required_aperture_m, "infeasible: the box does not fit the open gripper (0.079 m)");
+            return bad(
+                "required_aperture_m",
+                f.required_aperture_m,
+                "infeasible: the box does not fit the open gripper (0.079 m)",
+            );
         }
         Ok(())
     }
 }
 
 const COLUMNS: [&str; 23] = [
-    "split", "domain", "index", "episode_id", "seed", "controller", "geometry", "half_x", "half_y",
-    "half_z", "mass", "friction", "actuator_cap", "force_budget", "grip_rate", "probe_amplitude",
-    "lift_height", "grasp_offset_x", "grasp_offset_y", "behavior", "cube_init_x", "cube_init_y",
+    "split",
+    "domain",
+    "index",
+    "episode_id",
+    "seed",
+    "controller",
+    "geometry",
+    "half_x",
+    "half_y",
+    "half_z",
+    "mass",
+    "friction",
+    "actuator_cap",
+    "force_budget",
+    "grip_rate",
+    "probe_amplitude",
+    "lift_height",
+    "grasp_offset_x",
+    "grasp_offset_y",
+    "behavior",
+    "cube_init_x",
+    "cube_init_y",
     "cube_init_z",
 ];
 
 /// Parses a condition table (header row + one condition per line, comma-separated, no
 /// quoting; CRLF or LF). Extra columns are ignored; each row is validated.
 pub fn parse_conditions_csv(text: &str, origin: &str) -> Result<Vec<Condition>> {
-    let data_err = |line: usize, message: String| SimError::Data { origin: format!("{origin}:{line}"), message };
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let data_err = |line: usize, message: String| SimError::Data {
+        origin: format!("{origin}:{line}"),
+        message,
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
     let Some((_, header)) = lines.next() else {
         return Err(data_err(1, "empty file: expected a header row".into()));
     };
-    let names: Vec<&str> = header.trim_end_matches('\r').split(',').map(str::trim).collect();
+    let names: Vec<&str> = header
+        .trim_end_matches('\r')
+        .split(',')
+        .map(str::trim)
+        .collect();
     let mut col = [0usize; COLUMNS.len()];
     for (k, c) in COLUMNS.iter().enumerate() {
         col[k] = names
@@ -222,22 +274,53 @@ pub fn parse_conditions_csv(text: &str, origin: &str) -> Result<Vec<Condition>> 
     let mut out = Vec::new();
     for (ln, line) in lines {
         let line_no = ln + 1;
-        let fields: Vec<&str> = line.trim_end_matches('\r').split(',').map(str::trim).collect();
+        let fields: Vec<&str> = line
+            .trim_end_matches('\r')
+            .split(',')
+            .map(str::trim)
+            .collect();
         if fields.len() < names.len() {
-            return Err(data_err(line_no, format!("expected {} fields, found {}", names.len(), fields.len())));
+            return Err(data_err(
+                line_no,
+                format!("expected {} fields, found {}", names.len(), fields.len()),
+            ));
         }
         let get = |k: usize| fields[col[k]];
         let num = |k: usize| -> Result<f64> {
-            get(k).parse::<f64>().map_err(|_| data_err(line_no, format!("column `{}`: `{}` is not a number", COLUMNS[k], get(k))))
+            get(k).parse::<f64>().map_err(|_| {
+                data_err(
+                    line_no,
+                    format!("column `{}`: `{}` is not a number", COLUMNS[k], get(k)),
+                )
+            })
         };
         let int = |k: usize| -> Result<u64> {
-            get(k).parse::<u64>().map_err(|_| data_err(line_no, format!("column `{}`: `{}` is not a non-negative integer", COLUMNS[k], get(k))))
+            get(k).parse::<u64>().map_err(|_| {
+                data_err(
+                    line_no,
+                    format!(
+                        "column `{}`: `{}` is not a non-negative integer",
+                        COLUMNS[k],
+                        get(k)
+                    ),
+                )
+            })
         };
-        let domain = Domain::parse(get(1)).ok_or_else(|| data_err(line_no, format!("column `domain`: unknown domain `{}`", get(1))))?;
+        let domain = Domain::parse(get(1)).ok_or_else(|| {
+            data_err(
+                line_no,
+                format!("column `domain`: unknown domain `{}`", get(1)),
+            )
+        })?;
         let controller = match get(5) {
             "" => None,
             c @ ("script" | "force_feedback") => Some(c.to_string()),
-            other => return Err(data_err(line_no, format!("column `controller`: unknown controller `{other}`"))),
+            other => {
+                return Err(data_err(
+                    line_no,
+                    format!("column `controller`: unknown controller `{other}`"),
+                ))
+            }
         };
         let behavior = int(19)?;
         let c = Condition {
@@ -268,20 +351,29 @@ pub fn parse_conditions_csv(text: &str, origin: &str) -> Result<Vec<Condition>> 
 
 /// The study's 120 test conditions in protocol order.
 pub fn study_test_conditions() -> Vec<Condition> {
-    parse_conditions_csv(crate::assets::TEST_ENVS_CSV, "assets/protocol/test_envs.csv")
-        .expect("built-in test_envs.csv is valid (checked by tests)")
+    parse_conditions_csv(
+        crate::assets::TEST_ENVS_CSV,
+        "assets/protocol/test_envs.csv",
+    )
+    .expect("built-in test_envs.csv is valid (checked by tests)")
 }
 
 /// The study's 336 collection conditions (train, val, calibration).
 pub fn study_collection_conditions() -> Vec<Condition> {
-    parse_conditions_csv(crate::assets::TRAIN_ENVS_CSV, "assets/protocol/train_envs.csv")
-        .expect("built-in train_envs.csv is valid (checked by tests)")
+    parse_conditions_csv(
+        crate::assets::TRAIN_ENVS_CSV,
+        "assets/protocol/train_envs.csv",
+    )
+    .expect("built-in train_envs.csv is valid (checked by tests)")
 }
 
 /// The study's 12 branch-diagnostic conditions.
 pub fn study_branch_conditions() -> Vec<Condition> {
-    parse_conditions_csv(crate::assets::BRANCH_ENVS_CSV, "assets/protocol/branch_envs.csv")
-        .expect("built-in branch_envs.csv is valid (checked by tests)")
+    parse_conditions_csv(
+        crate::assets::BRANCH_ENVS_CSV,
+        "assets/protocol/branch_envs.csv",
+    )
+    .expect("built-in branch_envs.csv is valid (checked by tests)")
 }
 
 #[cfg(test)]
@@ -309,12 +401,27 @@ mod tests {
         let text = crate::assets::TEST_ENVS_CSV;
         let header = text.lines().next().unwrap();
         let row = text.lines().nth(1).unwrap();
-        let e = parse_conditions_csv(&format!("{}\n{row}", header.replace("mass,", "weight,")), "u.csv").unwrap_err();
+        let e = parse_conditions_csv(
+            &format!("{}\n{row}", header.replace("mass,", "weight,")),
+            "u.csv",
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("missing column `mass`"), "{e}");
-        let e = parse_conditions_csv(&format!("{header}\n{}", row.replacen(",0.06,", ",heavy,", 1)), "u.csv").unwrap_err();
-        assert!(e.to_string().contains("u.csv:2") && e.to_string().contains("`heavy` is not a number"), "{e}");
+        let e = parse_conditions_csv(
+            &format!("{header}\n{}", row.replacen(",0.06,", ",heavy,", 1)),
+            "u.csv",
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("u.csv:2") && e.to_string().contains("`heavy` is not a number"),
+            "{e}"
+        );
         // Mass 5 kg with friction 0.6 and cap 6 N fails the safety screen.
-        let e = parse_conditions_csv(&format!("{header}\n{}", row.replacen(",0.06,", ",5.0,", 1)), "u.csv").unwrap_err();
+        let e = parse_conditions_csv(
+            &format!("{header}\n{}", row.replacen(",0.06,", ",5.0,", 1)),
+            "u.csv",
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("infeasible"), "{e}");
     }
 }

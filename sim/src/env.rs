@@ -80,7 +80,11 @@ pub struct PolicyView<'a> {
 impl Observation {
     /// The policy's part of this observation.
     pub fn policy_view(&self) -> PolicyView<'_> {
-        PolicyView { rgb: self.rgb.as_deref(), tactile: &self.tactile, proprio: &self.proprio }
+        PolicyView {
+            rgb: self.rgb.as_deref(),
+            tactile: &self.tactile,
+            proprio: &self.proprio,
+        }
     }
 
     /// Grip-site position (m).
@@ -146,7 +150,8 @@ impl LiftEnv {
     }
 
     fn rel_z(&self) -> f64 {
-        self.sim.backend().cube_pose().translation.vector.z - self.sim.grip_site_pose().translation.vector.z
+        self.sim.backend().cube_pose().translation.vector.z
+            - self.sim.grip_site_pose().translation.vector.z
     }
 
     /// Actions executed so far (the index of the next action).
@@ -173,7 +178,10 @@ impl LiftEnv {
     /// uses the true initial box pose). Every method calls it each step to keep its noise
     /// stream aligned.
     pub fn script_action(&self, obs: &Observation) -> [f64; 7] {
-        self.script.as_ref().expect("reset first").action(self.t, &obs.eef())
+        self.script
+            .as_ref()
+            .expect("reset first")
+            .action(self.t, &obs.eef())
     }
 
     /// Executes one action and returns the next observation.
@@ -182,12 +190,22 @@ impl LiftEnv {
     }
 
     /// As [`Self::step`], calling `on_substep` after every 0.002 s substep.
-    pub fn step_with(&mut self, action: &[f64; 7], on_substep: impl FnMut(&Substep)) -> Result<Observation> {
+    pub fn step_with(
+        &mut self,
+        action: &[f64; 7],
+        on_substep: impl FnMut(&Substep),
+    ) -> Result<Observation> {
         if self.condition.is_none() {
-            return Err(SimError::Data { origin: "LiftEnv".into(), message: "step before reset".into() });
+            return Err(SimError::Data {
+                origin: "LiftEnv".into(),
+                message: "step before reset".into(),
+            });
         }
         if self.t >= protocol::HORIZON {
-            return Err(SimError::Data { origin: "LiftEnv".into(), message: format!("episode is over after {} actions", protocol::HORIZON) });
+            return Err(SimError::Data {
+                origin: "LiftEnv".into(),
+                message: format!("episode is over after {} actions", protocol::HORIZON),
+            });
         }
         check_finite("action", action)?;
         self.sim.step_action(action, on_substep)?;
@@ -225,7 +243,8 @@ impl LiftEnv {
         self.scene_buf.extend_from_slice(&self.statics);
         let kin = self.sim.kinematics();
         view::push_robot(self.sim.model(), &kin, &mut self.scene_buf);
-        self.scene_buf.push(view::cube_primitive(cond, self.sim.backend().cube_pose()));
+        self.scene_buf
+            .push(view::cube_primitive(cond, self.sim.backend().cube_pose()));
         Some(renderer.render(&self.scene_buf).rgb)
     }
 
@@ -235,8 +254,17 @@ impl LiftEnv {
         let sim = &self.sim;
         let tac = *sim.tactile();
         let kin = sim.kinematics();
-        let site = kin.pose(sim.model().link_index(scene::GRIP_SITE_LINK).expect("checked")).translation.vector;
-        let hand = kin.pose(sim.model().link_index(scene::HAND_LINK).expect("checked")).rotation;
+        let site = kin
+            .pose(
+                sim.model()
+                    .link_index(scene::GRIP_SITE_LINK)
+                    .expect("checked"),
+            )
+            .translation
+            .vector;
+        let hand = kin
+            .pose(sim.model().link_index(scene::HAND_LINK).expect("checked"))
+            .rotation;
         let q = sim.backend().qpos();
         let hq = hand.quaternion().coords; // (x, y, z, w)
         let proprio = [site.x, site.y, site.z, hq.x, hq.y, hq.z, hq.w, q[7], q[8]];
@@ -245,7 +273,9 @@ impl LiftEnv {
         let c = cube.translation.vector;
         let (w, v) = sim.backend().cube_velocity();
         let rel = c.z - site.z;
-        let slip = i > 0 && (tac.contact[0] || tac.contact[1]) && (rel - self.prev_rel_z) / scene::CONTROL_DT_S < -SLIP_SPEED_M_S;
+        let slip = i > 0
+            && (tac.contact[0] || tac.contact[1])
+            && (rel - self.prev_rel_z) / scene::CONTROL_DT_S < -SLIP_SPEED_M_S;
         self.prev_rel_z = rel;
         Observation {
             i,

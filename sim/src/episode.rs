@@ -105,7 +105,11 @@ pub fn hash_trajectory(obs: &[Observation], actions: &[[f64; 7]]) -> String {
         }
     };
     for o in obs {
-        o.tactile.iter().chain(o.proprio.iter()).chain(o.cube_pose.iter()).for_each(|v| eat(*v));
+        o.tactile
+            .iter()
+            .chain(o.proprio.iter())
+            .chain(o.cube_pose.iter())
+            .for_each(|v| eat(*v));
         eat(o.height);
     }
     for a in actions {
@@ -117,7 +121,11 @@ pub fn hash_trajectory(obs: &[Observation], actions: &[[f64; 7]]) -> String {
 fn check_reply(policy: &str, t: usize, a: &[f64; 2]) -> Result<()> {
     for (k, v) in a.iter().enumerate() {
         if !v.is_finite() {
-            return Err(SimError::NonFinite { what: "policy reply", index: k, value: *v });
+            return Err(SimError::NonFinite {
+                what: "policy reply",
+                index: k,
+                value: *v,
+            });
         }
         if v.abs() > 1.0 + 1e-9 {
             return Err(SimError::Data {
@@ -130,7 +138,12 @@ fn check_reply(policy: &str, t: usize, a: &[f64; 2]) -> Result<()> {
 }
 
 /// Runs one episode of `policy` on `condition`.
-pub fn run_episode(env: &mut LiftEnv, policy: &mut dyn Policy, condition: &Condition, mut opts: RunOptions<'_>) -> Result<Episode> {
+pub fn run_episode(
+    env: &mut LiftEnv,
+    policy: &mut dyn Policy,
+    condition: &Condition,
+    mut opts: RunOptions<'_>,
+) -> Result<Episode> {
     let name = policy.name();
     env.set_render(policy.needs_rgb() || opts.trajectory);
     policy.reset();
@@ -150,7 +163,12 @@ pub fn run_episode(env: &mut LiftEnv, policy: &mut dyn Policy, condition: &Condi
             }
             history.push(frame);
             let active = t >= TAKEOVER;
-            let reply = policy.act(&PolicyInput { t, control_active: active, history: &history, script_action: &script })?;
+            let reply = policy.act(&PolicyInput {
+                t,
+                control_active: active,
+                history: &history,
+                script_action: &script,
+            })?;
             if active {
                 check_reply(&name, t, &reply.action)?;
                 action = [0.0; 7];
@@ -160,11 +178,18 @@ pub fn run_episode(env: &mut LiftEnv, policy: &mut dyn Policy, condition: &Condi
                 fallbacks += reply.model_fallback as usize;
             }
         }
-        debug_assert!(!protocol::in_intervention(t) || protocol::ZEROED_DIMS.iter().all(|&d| action[d] == 0.0));
+        debug_assert!(
+            !protocol::in_intervention(t)
+                || protocol::ZEROED_DIMS.iter().all(|&d| action[d] == 0.0)
+        );
         let mut forces = Vec::with_capacity(if opts.trajectory { 25 } else { 0 });
         let next = env.step_with(&action, |s| {
             if opts.trajectory {
-                forces.push(SubstepForces { tactile: s.tactile.values, support_n: s.tactile.support_force, actuator_n: s.finger_forces_n });
+                forces.push(SubstepForces {
+                    tactile: s.tactile.values,
+                    support_n: s.tactile.support_force,
+                    actuator_n: s.finger_forces_n,
+                });
             }
         })?;
         if opts.trajectory {

@@ -90,7 +90,11 @@ pub type Result<T, E = SimError> = std::result::Result<T, E>;
 /// Checks that every component of a command vector is finite.
 pub fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(SimError::NonFinite { what, index, value: values[index] }),
+        Some(index) => Err(SimError::NonFinite {
+            what,
+            index,
+            value: values[index],
+        }),
         None => Ok(()),
     }
 }

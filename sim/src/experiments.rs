@@ -77,7 +77,12 @@ fn record(sim: &mut Sim, t: usize, action: [f64; 7], out: &mut Vec<ActionTrace>)
 
 /// Approach, then close at gripper rate `rate` for `actions` actions while holding the arm
 /// at the grasp target. Returns the closing phase's trace.
-pub fn hold(sim: &mut Sim, condition: &Condition, rate: f64, actions: usize) -> Result<Vec<ActionTrace>> {
+pub fn hold(
+    sim: &mut Sim,
+    condition: &Condition,
+    rate: f64,
+    actions: usize,
+) -> Result<Vec<ActionTrace>> {
     approach(sim, condition)?;
     let g = condition.grasp_target();
     let mut out = Vec::with_capacity(actions);

@@ -19,10 +19,10 @@ pub mod experiments;
 pub mod mjcf;
 #[cfg(feature = "mujoco")]
 pub mod mujoco;
-pub mod render;
 pub mod policy;
 pub mod protocol;
 pub mod record;
+pub mod render;
 pub mod robot;
 pub mod scene;
 pub mod sim;

@@ -45,7 +45,16 @@ fn v3(v: &[f64; 3]) -> String {
 fn pose_attrs(p: &Isometry3<f64>) -> String {
     let t = p.translation.vector;
     let q = p.rotation.quaternion();
-    format!(r#"pos="{} {} {}" quat="{} {} {} {}""#, n(t.x), n(t.y), n(t.z), n(q.w), n(q.i), n(q.j), n(q.k))
+    format!(
+        r#"pos="{} {} {}" quat="{} {} {} {}""#,
+        n(t.x),
+        n(t.y),
+        n(t.z),
+        n(q.w),
+        n(q.i),
+        n(q.j),
+        n(q.k)
+    )
 }
 
 struct PairGeom {
@@ -57,9 +66,20 @@ struct PairGeom {
 
 fn shape_attrs(s: &GeomShape) -> String {
     match *s {
-        GeomShape::Box { half } => format!(r#"type="box" size="{} {} {}""#, n(half.x), n(half.y), n(half.z)),
-        GeomShape::Cylinder { radius, half_length } => format!(r#"type="cylinder" size="{} {}""#, n(radius), n(half_length)),
-        GeomShape::Capsule { radius, half_length } => format!(r#"type="capsule" size="{} {}""#, n(radius), n(half_length)),
+        GeomShape::Box { half } => format!(
+            r#"type="box" size="{} {} {}""#,
+            n(half.x),
+            n(half.y),
+            n(half.z)
+        ),
+        GeomShape::Cylinder {
+            radius,
+            half_length,
+        } => format!(r#"type="cylinder" size="{} {}""#, n(radius), n(half_length)),
+        GeomShape::Capsule {
+            radius,
+            half_length,
+        } => format!(r#"type="capsule" size="{} {}""#, n(radius), n(half_length)),
         GeomShape::Sphere { radius } => format!(r#"type="sphere" size="{}""#, n(radius)),
     }
 }
@@ -70,7 +90,10 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
     let mut x = String::new();
     let mut geoms: Vec<PairGeom> = Vec::new();
     let _ = writeln!(x, r#"<mujoco model="vtlift_lift">"#);
-    let _ = writeln!(x, r#"  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>"#);
+    let _ = writeln!(
+        x,
+        r#"  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>"#
+    );
     let _ = writeln!(
         x,
         r#"  <option timestep="{}" gravity="{}" integrator="Euler" cone="elliptic" impratio="20" solver="Newton" iterations="100" ls_iterations="50" tolerance="1e-8" density="1.2" viscosity="2e-5"/>"#,
@@ -79,8 +102,14 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
     );
     let _ = writeln!(x, r#"  <size memory="8M"/>"#);
     let _ = writeln!(x, "  <worldbody>");
-    let table_mat = ContactMaterial { friction: scene::TABLE_FRICTION, ..ContactMaterial::default() };
-    let _ = writeln!(x, r#"    <geom name="{FLOOR_GEOM}" type="plane" size="3 3 0.125" contype="0" conaffinity="0"/>"#);
+    let table_mat = ContactMaterial {
+        friction: scene::TABLE_FRICTION,
+        ..ContactMaterial::default()
+    };
+    let _ = writeln!(
+        x,
+        r#"    <geom name="{FLOOR_GEOM}" type="plane" size="3 3 0.125" contype="0" conaffinity="0"/>"#
+    );
     let tc = scene::table_center();
     let _ = writeln!(
         x,
@@ -88,8 +117,18 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
         v3(&[tc.x, tc.y, tc.z]),
         v3(&scene::TABLE_HALF)
     );
-    geoms.push(PairGeom { name: FLOOR_GEOM.into(), class: Class::Floor, body: "world".into(), material: ContactMaterial::default() });
-    geoms.push(PairGeom { name: TABLE_GEOM.into(), class: Class::Table, body: "world".into(), material: table_mat });
+    geoms.push(PairGeom {
+        name: FLOOR_GEOM.into(),
+        class: Class::Floor,
+        body: "world".into(),
+        material: ContactMaterial::default(),
+    });
+    geoms.push(PairGeom {
+        name: TABLE_GEOM.into(),
+        class: Class::Table,
+        body: "world".into(),
+        material: table_mat,
+    });
 
     // The robot: nested bodies, each link frame = its joint frame.
     fn write_link(
@@ -103,14 +142,27 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
     ) {
         let pad = "  ".repeat(depth);
         let link = &robot.links[li];
-        let _ = writeln!(x, r#"{pad}<body name="{}" {}>"#, link.name, pose_attrs(&origin));
+        let _ = writeln!(
+            x,
+            r#"{pad}<body name="{}" {}>"#,
+            link.name,
+            pose_attrs(&origin)
+        );
         if let Some(ji) = link.parent_joint {
             let j = &robot.joints[ji];
             if j.kind != JointKind::Fixed {
-                let kind = if j.kind == JointKind::Revolute { "hinge" } else { "slide" };
+                let kind = if j.kind == JointKind::Revolute {
+                    "hinge"
+                } else {
+                    "slide"
+                };
                 let a = j.axis.into_inner();
                 let range = if j.limits[0].is_finite() && j.limits[1].is_finite() {
-                    format!(r#" limited="true" range="{} {}""#, n(j.limits[0]), n(j.limits[1]))
+                    format!(
+                        r#" limited="true" range="{} {}""#,
+                        n(j.limits[0]),
+                        n(j.limits[1])
+                    )
                 } else {
                     String::new()
                 };
@@ -146,12 +198,22 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
         if class != Class::Arm {
             for (k, g) in link.collisions.iter().enumerate() {
                 let name = link_geom_name(&link.name, k);
-                let _ = writeln!(x, r#"{pad}  <geom name="{name}" {} {} contype="0" conaffinity="0" mass="0"/>"#, shape_attrs(&g.shape), pose_attrs(&g.origin));
+                let _ = writeln!(
+                    x,
+                    r#"{pad}  <geom name="{name}" {} {} contype="0" conaffinity="0" mass="0"/>"#,
+                    shape_attrs(&g.shape),
+                    pose_attrs(&g.origin)
+                );
                 let mut material = link.material.clone();
                 if matches!(class, Class::Finger1 | Class::Finger2) {
                     material.friction[0] = cond.friction;
                 }
-                geoms.push(PairGeom { name, class, body: link.name.clone(), material });
+                geoms.push(PairGeom {
+                    name,
+                    class,
+                    body: link.name.clone(),
+                    material,
+                });
             }
         }
         for (cj, j) in robot.joints.iter().enumerate() {
@@ -162,19 +224,48 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
         }
         let _ = writeln!(x, "{pad}</body>");
     }
-    write_link(robot, 0, 2, scene::robot_base(), condition, &mut x, &mut geoms);
+    write_link(
+        robot,
+        0,
+        2,
+        scene::robot_base(),
+        condition,
+        &mut x,
+        &mut geoms,
+    );
 
     // The box.
     let inertia = scene::box_inertia(condition.mass, condition.half_size);
-    let _ = writeln!(x, r#"    <body name="{CUBE_BODY}" pos="{}">"#, v3(&condition.cube_init));
+    let _ = writeln!(
+        x,
+        r#"    <body name="{CUBE_BODY}" pos="{}">"#,
+        v3(&condition.cube_init)
+    );
     let _ = writeln!(x, r#"      <freejoint name="cube_joint"/>"#);
-    let _ = writeln!(x, r#"      <inertial pos="0 0 0" mass="{}" diaginertia="{}"/>"#, n(condition.mass), v3(&inertia));
-    let _ = writeln!(x, r#"      <geom name="{CUBE_GEOM}" type="box" size="{}" contype="0" conaffinity="0" mass="0"/>"#, v3(&condition.half_size));
+    let _ = writeln!(
+        x,
+        r#"      <inertial pos="0 0 0" mass="{}" diaginertia="{}"/>"#,
+        n(condition.mass),
+        v3(&inertia)
+    );
+    let _ = writeln!(
+        x,
+        r#"      <geom name="{CUBE_GEOM}" type="box" size="{}" contype="0" conaffinity="0" mass="0"/>"#,
+        v3(&condition.half_size)
+    );
     let _ = writeln!(x, "    </body>");
     let _ = writeln!(x, "  </worldbody>");
-    let mut cube_mat = ContactMaterial { friction: scene::CUBE_FRICTION, ..ContactMaterial::default() };
+    let mut cube_mat = ContactMaterial {
+        friction: scene::CUBE_FRICTION,
+        ..ContactMaterial::default()
+    };
     cube_mat.friction[0] = condition.friction;
-    geoms.push(PairGeom { name: CUBE_GEOM.into(), class: Class::Cube, body: CUBE_BODY.into(), material: cube_mat });
+    geoms.push(PairGeom {
+        name: CUBE_GEOM.into(),
+        class: Class::Cube,
+        body: CUBE_BODY.into(),
+        material: cube_mat,
+    });
 
     // Explicit contact pairs with MuJoCo's mixing rules.
     let _ = writeln!(x, "  <contact>");
@@ -186,7 +277,10 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
             }
             let f = |k: usize| ga.material.friction[k].max(gb.material.friction[k]);
             let condim = ga.material.condim.max(gb.material.condim);
-            let sr = [0.5 * (ga.material.solref[0] + gb.material.solref[0]), 0.5 * (ga.material.solref[1] + gb.material.solref[1])];
+            let sr = [
+                0.5 * (ga.material.solref[0] + gb.material.solref[0]),
+                0.5 * (ga.material.solref[1] + gb.material.solref[1]),
+            ];
             let _ = writeln!(
                 x,
                 r#"    <pair geom1="{}" geom2="{}" condim="{condim}" friction="{} {} {} {} {}" solref="{} {}"/>"#,
@@ -234,11 +328,21 @@ mod tests {
         let xml = scene_xml(&crate::assets::panda(), &c);
         // Pad–box: condim 3, friction (μ, μ, 0.05, 1e-4, 1e-4), solref mean (0.015, 0.75).
         let pad = link_geom_name("panda_leftfinger_tip", 0);
-        let line = xml.lines().find(|l| l.contains(&format!(r#"geom1="{pad}" geom2="{CUBE_GEOM}""#))).expect("pad-box pair");
-        assert!(line.contains(r#"condim="3""#) && line.contains(r#"friction="0.6 0.6 0.05 0.0001 0.0001""#), "{line}");
+        let line = xml
+            .lines()
+            .find(|l| l.contains(&format!(r#"geom1="{pad}" geom2="{CUBE_GEOM}""#)))
+            .expect("pad-box pair");
+        assert!(
+            line.contains(r#"condim="3""#)
+                && line.contains(r#"friction="0.6 0.6 0.05 0.0001 0.0001""#),
+            "{line}"
+        );
         assert!(line.contains(r#"solref="0.015 0.75""#), "{line}");
         // Box–table uses the table's friction 1.
-        let line = xml.lines().find(|l| l.contains(&format!(r#"geom1="{TABLE_GEOM}" geom2="{CUBE_GEOM}""#))).expect("table-box pair");
+        let line = xml
+            .lines()
+            .find(|l| l.contains(&format!(r#"geom1="{TABLE_GEOM}" geom2="{CUBE_GEOM}""#)))
+            .expect("table-box pair");
         assert!(line.contains(r#"friction="1.0 1.0 0.005"#), "{line}");
         assert!(xml.contains(r#"forcerange="-6.0 6.0""#));
         assert!(xml.contains(r#"cone="elliptic" impratio="20""#));

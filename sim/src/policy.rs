@@ -24,7 +24,11 @@ pub struct Frame {
 impl Frame {
     /// A frame from an observation's policy view.
     pub fn from_view(v: &PolicyView<'_>) -> Frame {
-        Frame { rgb: v.rgb.map(<[u8]>::to_vec), tactile: *v.tactile, proprio: *v.proprio }
+        Frame {
+            rgb: v.rgb.map(<[u8]>::to_vec),
+            tactile: *v.tactile,
+            proprio: *v.proprio,
+        }
     }
 }
 
@@ -122,7 +126,10 @@ impl Policy for ScriptPolicy {
         "script".into()
     }
     fn act(&mut self, input: &PolicyInput<'_>) -> Result<Reply> {
-        Ok(Reply { action: [input.script_action[2], input.script_action[6]], ..Reply::default() })
+        Ok(Reply {
+            action: [input.script_action[2], input.script_action[6]],
+            ..Reply::default()
+        })
     }
 }
 
@@ -147,8 +154,15 @@ impl Policy for FfbPolicy {
         "ffb".into()
     }
     fn act(&mut self, input: &PolicyInput<'_>) -> Result<Reply> {
-        let tac = &input.history.last().expect("history has the current frame").tactile;
-        Ok(Reply { action: [input.script_action[2], feedback_rate(tac[0], tac[3])], ..Reply::default() })
+        let tac = &input
+            .history
+            .last()
+            .expect("history has the current frame")
+            .tactile;
+        Ok(Reply {
+            action: [input.script_action[2], feedback_rate(tac[0], tac[3])],
+            ..Reply::default()
+        })
     }
 }
 
@@ -219,13 +233,21 @@ pub struct ReactivePolicy {
 impl ReactivePolicy {
     /// The reactive base; `guarded` adds the measured-force guard.
     pub fn new(guarded: bool) -> Self {
-        ReactivePolicy { guarded, base: ReactiveBase::default() }
+        ReactivePolicy {
+            guarded,
+            base: ReactiveBase::default(),
+        }
     }
 }
 
 impl Policy for ReactivePolicy {
     fn name(&self) -> String {
-        if self.guarded { "reactive-guard" } else { "reactive" }.into()
+        if self.guarded {
+            "reactive-guard"
+        } else {
+            "reactive"
+        }
+        .into()
     }
     fn reset(&mut self) {
         self.base = ReactiveBase::default();
@@ -237,8 +259,16 @@ impl Policy for ReactivePolicy {
         }
         let raw = self.base.raw(&f.tactile, &f.proprio);
         self.base.advance();
-        let (action, hit) = if self.guarded { guard(raw, &f.tactile) } else { (raw, false) };
-        Ok(Reply { action, guard_intervened: hit, model_fallback: false })
+        let (action, hit) = if self.guarded {
+            guard(raw, &f.tactile)
+        } else {
+            (raw, false)
+        };
+        Ok(Reply {
+            action,
+            guard_intervened: hit,
+            model_fallback: false,
+        })
     }
 }
 
@@ -261,7 +291,11 @@ mod tests {
     use super::*;
 
     fn frame(n1: f64, n2: f64, z: f64) -> Frame {
-        Frame { rgb: None, tactile: [n1, 0.0, 0.0, n2, 0.0, 0.0], proprio: [0.0, 0.0, z, 0.0, 0.0, 0.0, 1.0, 0.02, -0.02] }
+        Frame {
+            rgb: None,
+            tactile: [n1, 0.0, 0.0, n2, 0.0, 0.0],
+            proprio: [0.0, 0.0, z, 0.0, 0.0, 0.0, 1.0, 0.02, -0.02],
+        }
     }
 
     #[test]

@@ -48,7 +48,10 @@ pub const PAD_LINKS: [&str; 2] = ["panda_leftfinger_tip", "panda_rightfinger_tip
 
 /// World pose of the robot base (robosuite `robot0_base`, on the Rethink mount).
 pub fn robot_base() -> Isometry3<f64> {
-    Isometry3::from_parts(Translation3::new(-0.56, 0.0, 0.912), UnitQuaternion::identity())
+    Isometry3::from_parts(
+        Translation3::new(-0.56, 0.0, 0.912),
+        UnitQuaternion::identity(),
+    )
 }
 
 /// robosuite's Panda `init_qpos` (rad) for the seven arm joints; the study uses no init noise.

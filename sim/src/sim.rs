@@ -57,15 +57,22 @@ impl Sim {
     pub fn with_backend(backend: Box<dyn Backend>, robot: RobotDescription) -> Result<Self> {
         backend::collision::check_robot(&robot)?;
         let model = RobotModel::new(robot, scene::robot_base());
-        let link = |name: &str| model.link_index(name).ok_or_else(|| SimError::MissingLink(name.into()));
+        let link = |name: &str| {
+            model
+                .link_index(name)
+                .ok_or_else(|| SimError::MissingLink(name.into()))
+        };
         let site = link(scene::GRIP_SITE_LINK)?;
         let mut pads = [(0, Isometry3::identity()); 2];
         for (k, name) in scene::PAD_LINKS.iter().enumerate() {
             let l = link(name)?;
-            let geom = model.description().links[l].collisions.first().ok_or_else(|| SimError::UrdfInvalid {
-                origin: model.description().name.clone(),
-                message: format!("pad link `{name}` has no collision geometry"),
-            })?;
+            let geom = model.description().links[l]
+                .collisions
+                .first()
+                .ok_or_else(|| SimError::UrdfInvalid {
+                    origin: model.description().name.clone(),
+                    message: format!("pad link `{name}` has no collision geometry"),
+                })?;
             pads[k] = (l, geom.origin);
         }
         let mut q_null = [0.0; 7];
@@ -104,7 +111,10 @@ impl Sim {
         self.backend.set_finger_targets(self.gripper.targets())?;
         self.backend.set_arm_torques(&[0.0; 7])?;
         let site = self.grip_site_pose();
-        self.osc.set_goal_pose(site.translation.vector, *site.rotation.to_rotation_matrix().matrix());
+        self.osc.set_goal_pose(
+            site.translation.vector,
+            *site.rotation.to_rotation_matrix().matrix(),
+        );
         self.contacts.clear();
         self.tactile = Tactile::default();
         self.peak = [0.0; 2];
@@ -116,11 +126,16 @@ impl Sim {
     /// Executes one 7-D action (clipped to [−1, 1]): OSC goal update from dims 0–5, gripper
     /// rate from dim 6, then 25 substeps; `on_substep` sees every substep. A non-finite action
     /// is rejected before anything moves.
-    pub fn step_action(&mut self, action: &[f64; 7], mut on_substep: impl FnMut(&Substep)) -> Result<()> {
+    pub fn step_action(
+        &mut self,
+        action: &[f64; 7],
+        mut on_substep: impl FnMut(&Substep),
+    ) -> Result<()> {
         check_finite("action", action)?;
         let a: [f64; 7] = action.map(|v| v.clamp(-1.0, 1.0));
         let site = self.grip_site_pose();
-        self.osc.set_goal_delta(&[a[0], a[1], a[2], a[3], a[4], a[5]], &site);
+        self.osc
+            .set_goal_delta(&[a[0], a[1], a[2], a[3], a[4], a[5]], &site);
         self.gripper.apply(a[6]);
         self.backend.set_finger_targets(self.gripper.targets())?;
         self.peak = [0.0; 2];
@@ -166,7 +181,9 @@ impl Sim {
     fn update_tactile(&mut self) {
         self.backend.cube_contacts(&mut self.contacts);
         let kin = self.kinematics();
-        let [p1, p2] = self.pads.map(|(l, off)| (kin.pose(l) * off).translation.vector);
+        let [p1, p2] = self
+            .pads
+            .map(|(l, off)| (kin.pose(l) * off).translation.vector);
         self.tactile = tactile::compute(&self.contacts, &p1, &p2);
         for k in 0..2 {
             self.peak[k] = self.peak[k].max(self.tactile.normal(k));
@@ -249,7 +266,11 @@ impl Sim {
 
     /// Box height above its initial centre (m).
     pub fn cube_height(&self) -> f64 {
-        let z0 = self.condition.as_ref().map(|c| c.cube_init[2]).unwrap_or(0.0);
+        let z0 = self
+            .condition
+            .as_ref()
+            .map(|c| c.cube_init[2])
+            .unwrap_or(0.0);
         self.backend.cube_pose().translation.vector.z - z0
     }
 }

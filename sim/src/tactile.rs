@@ -79,13 +79,27 @@ pub fn compute(contacts: &[CubeContact], p1: &Vector3<f64>, p2: &Vector3<f64>) -
 mod tests {
     use super::*;
 
-    fn contact(partner: Partner, normal: Vector3<f64>, fn_: f64, shear: Vector3<f64>) -> CubeContact {
-        CubeContact { partner, point: Vector3::zeros(), normal, normal_force: fn_, force: normal * fn_ + shear }
+    fn contact(
+        partner: Partner,
+        normal: Vector3<f64>,
+        fn_: f64,
+        shear: Vector3<f64>,
+    ) -> CubeContact {
+        CubeContact {
+            partner,
+            point: Vector3::zeros(),
+            normal,
+            normal_force: fn_,
+            force: normal * fn_ + shear,
+        }
     }
 
     #[test]
     fn basis_is_orthonormal_with_t1_up() {
-        let [n, t1, t2] = basis(&Vector3::new(0.0, -0.02, 0.9), &Vector3::new(0.0, 0.02, 0.9));
+        let [n, t1, t2] = basis(
+            &Vector3::new(0.0, -0.02, 0.9),
+            &Vector3::new(0.0, 0.02, 0.9),
+        );
         assert!((n - Vector3::y()).norm() < 1e-12);
         assert!((t1 - Vector3::z()).norm() < 1e-12);
         assert!((t2 - Vector3::y().cross(&Vector3::z())).norm() < 1e-12);
@@ -99,9 +113,24 @@ mod tests {
         let p1 = Vector3::new(0.0, -0.02, 0.85);
         let p2 = Vector3::new(0.0, 0.02, 0.85);
         let cs = [
-            contact(Partner::Finger(0), Vector3::y(), 3.0, Vector3::new(0.0, 0.0, 0.2)),
-            contact(Partner::Finger(0), Vector3::y(), 2.0, Vector3::new(0.1, 0.0, 0.1)),
-            contact(Partner::Finger(1), -Vector3::y(), 4.0, Vector3::new(0.0, 0.0, -0.05)),
+            contact(
+                Partner::Finger(0),
+                Vector3::y(),
+                3.0,
+                Vector3::new(0.0, 0.0, 0.2),
+            ),
+            contact(
+                Partner::Finger(0),
+                Vector3::y(),
+                2.0,
+                Vector3::new(0.1, 0.0, 0.1),
+            ),
+            contact(
+                Partner::Finger(1),
+                -Vector3::y(),
+                4.0,
+                Vector3::new(0.0, 0.0, -0.05),
+            ),
             contact(Partner::Table, Vector3::z(), 0.5, Vector3::zeros()),
             contact(Partner::Hand, Vector3::z(), 9.0, Vector3::zeros()),
         ];

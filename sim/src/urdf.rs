@@ -17,15 +17,19 @@ use std::path::Path;
 
 /// Reads and validates a URDF file.
 pub fn load_urdf_file(path: &Path) -> Result<RobotDescription> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| SimError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     load_urdf_str(&text, &path.display().to_string())
 }
 
 /// Parses and validates URDF text; `origin` names it in errors (a path or "<string>").
 pub fn load_urdf_str(text: &str, origin: &str) -> Result<RobotDescription> {
-    let robot = urdf_rs::read_from_string(text)
-        .map_err(|e| SimError::UrdfSyntax { origin: origin.into(), message: e.to_string() })?;
+    let robot = urdf_rs::read_from_string(text).map_err(|e| SimError::UrdfSyntax {
+        origin: origin.into(),
+        message: e.to_string(),
+    })?;
     let ext = parse_extension(text, origin)?;
     build(robot, ext, origin)
 }
@@ -86,14 +90,20 @@ fn parse_extension(text: &str, origin: &str) -> Result<ExtBlock> {
 }
 
 fn invalid(origin: &str, message: String) -> SimError {
-    SimError::UrdfInvalid { origin: origin.into(), message }
+    SimError::UrdfInvalid {
+        origin: origin.into(),
+        message,
+    }
 }
 
 fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = p.xyz.0;
     let [r, pi, ya] = p.rpy.0;
     // URDF rpy: fixed-axis roll about x, then pitch about y, then yaw about z (R = Rz Ry Rx).
-    Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(r, pi, ya))
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, pi, ya),
+    )
 }
 
 fn numbers<const N: usize>(s: &str, what: &str, origin: &str) -> Result<[f64; N]> {
@@ -101,9 +111,17 @@ fn numbers<const N: usize>(s: &str, what: &str, origin: &str) -> Result<[f64; N]
         .split_whitespace()
         .map(str::parse::<f64>)
         .collect::<std::result::Result<_, _>>()
-        .map_err(|e| invalid(origin, format!("{what}: `{s}` is not a list of numbers ({e})")))?;
+        .map_err(|e| {
+            invalid(
+                origin,
+                format!("{what}: `{s}` is not a list of numbers ({e})"),
+            )
+        })?;
     v.try_into().map_err(|v: Vec<f64>| {
-        invalid(origin, format!("{what}: expected {N} numbers, found {}", v.len()))
+        invalid(
+            origin,
+            format!("{what}: expected {N} numbers, found {}", v.len()),
+        )
     })
 }
 
@@ -112,7 +130,10 @@ fn shape(g: &urdf_rs::Geometry, what: &str, origin: &str) -> Result<GeomShape> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
-            Err(invalid(origin, format!("{what}: {name} must be positive and finite, got {v}")))
+            Err(invalid(
+                origin,
+                format!("{what}: {name} must be positive and finite, got {v}"),
+            ))
         }
     };
     Ok(match g {
@@ -131,9 +152,9 @@ fn shape(g: &urdf_rs::Geometry, what: &str, origin: &str) -> Result<GeomShape> {
             radius: positive("capsule radius", *radius)?,
             half_length: positive("capsule length", *length)? / 2.0,
         },
-        urdf_rs::Geometry::Sphere { radius } => {
-            GeomShape::Sphere { radius: positive("sphere radius", *radius)? }
-        }
+        urdf_rs::Geometry::Sphere { radius } => GeomShape::Sphere {
+            radius: positive("sphere radius", *radius)?,
+        },
         urdf_rs::Geometry::Mesh { filename, .. } => {
             return Err(invalid(
                 origin,
@@ -196,13 +217,19 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
     let mut joint_names = BTreeMap::new();
     for (ji, j) in robot.joints.iter().enumerate() {
         if joint_names.insert(j.name.as_str(), ji).is_some() {
-            return Err(invalid(origin, format!("duplicate joint name `{}`", j.name)));
+            return Err(invalid(
+                origin,
+                format!("duplicate joint name `{}`", j.name),
+            ));
         }
         for (role, name) in [("parent", &j.parent.link), ("child", &j.child.link)] {
             if !by_name.contains_key(name.as_str()) {
                 return Err(invalid(
                     origin,
-                    format!("joint `{}` names {role} link `{name}`, which does not exist", j.name),
+                    format!(
+                        "joint `{}` names {role} link `{name}`, which does not exist",
+                        j.name
+                    ),
                 ));
             }
         }
@@ -210,16 +237,27 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
         if parent_of.insert(child, ji).is_some() {
             return Err(invalid(
                 origin,
-                format!("link `{}` is the child of more than one joint", j.child.link),
+                format!(
+                    "link `{}` is the child of more than one joint",
+                    j.child.link
+                ),
             ));
         }
     }
-    let roots: Vec<usize> = (0..robot.links.len()).filter(|i| !parent_of.contains_key(i)).collect();
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|i| !parent_of.contains_key(i))
+        .collect();
     if roots.len() != 1 {
-        let names: Vec<&str> = roots.iter().map(|&i| robot.links[i].name.as_str()).collect();
+        let names: Vec<&str> = roots
+            .iter()
+            .map(|&i| robot.links[i].name.as_str())
+            .collect();
         return Err(invalid(
             origin,
-            format!("expected exactly one root link, found {} ({names:?})", roots.len()),
+            format!(
+                "expected exactly one root link, found {} ({names:?})",
+                roots.len()
+            ),
         ));
     }
 
@@ -240,15 +278,21 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
     if order.len() != robot.links.len() {
         return Err(invalid(origin, "the joints form a loop".into()));
     }
-    let new_index: BTreeMap<usize, usize> =
-        order.iter().enumerate().map(|(new, &old)| (old, new)).collect();
+    let new_index: BTreeMap<usize, usize> = order
+        .iter()
+        .enumerate()
+        .map(|(new, &old)| (old, new))
+        .collect();
 
     let mut materials: BTreeMap<&str, ContactMaterial> = BTreeMap::new();
     for m in &ext.contact_material {
         if !by_name.contains_key(m.link.as_str()) {
             return Err(invalid(
                 origin,
-                format!("<contact_material> names link `{}`, which does not exist", m.link),
+                format!(
+                    "<contact_material> names link `{}`, which does not exist",
+                    m.link
+                ),
             ));
         }
         let mut cm = ContactMaterial::default();
@@ -261,12 +305,18 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
         }
         if let Some(c) = m.condim {
             if ![1, 3, 4, 6].contains(&c) {
-                return Err(invalid(origin, format!("{what}: condim must be 1, 3, 4 or 6, got {c}")));
+                return Err(invalid(
+                    origin,
+                    format!("{what}: condim must be 1, 3, 4 or 6, got {c}"),
+                ));
             }
             cm.condim = c;
         }
         if cm.friction.iter().any(|v| !v.is_finite() || *v < 0.0) {
-            return Err(invalid(origin, format!("{what}: friction must be finite and >= 0")));
+            return Err(invalid(
+                origin,
+                format!("{what}: friction must be finite and >= 0"),
+            ));
         }
         materials.insert(m.link.as_str(), cm);
     }
@@ -276,12 +326,20 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
         let l = &robot.links[old];
         let mass = l.inertial.mass.value;
         if !mass.is_finite() || mass < 0.0 {
-            return Err(invalid(origin, format!("link `{}` has invalid mass {mass}", l.name)));
+            return Err(invalid(
+                origin,
+                format!("link `{}` has invalid mass {mass}", l.name),
+            ));
         }
         let i = &l.inertial.inertia;
-        let inertia = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+        let inertia = Matrix3::new(
+            i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+        );
         if inertia.iter().any(|v| !v.is_finite()) || i.ixx < 0.0 || i.iyy < 0.0 || i.izz < 0.0 {
-            return Err(invalid(origin, format!("link `{}` has an invalid inertia tensor", l.name)));
+            return Err(invalid(
+                origin,
+                format!("link `{}` has an invalid inertia tensor", l.name),
+            ));
         }
         if mass > 0.0 {
             let ev = inertia.symmetric_eigenvalues();
@@ -291,11 +349,18 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
             {
                 return Err(invalid(
                     origin,
-                    format!("link `{}`: inertia violates the triangle inequality", l.name),
+                    format!(
+                        "link `{}`: inertia violates the triangle inequality",
+                        l.name
+                    ),
                 ));
             }
         }
-        let inertial = (mass > 0.0).then(|| Inertial { mass, origin: pose(&l.inertial.origin), inertia });
+        let inertial = (mass > 0.0).then(|| Inertial {
+            mass,
+            origin: pose(&l.inertial.origin),
+            inertia,
+        });
         let mut visuals = Vec::new();
         for (k, v) in l.visual.iter().enumerate() {
             let what = format!("visual {k} of link `{}`", l.name);
@@ -306,7 +371,10 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
                 rgba: rgba(&v.material, &named, &what, origin)?,
             });
         }
-        let colour = visuals.first().map(|v| v.rgba).unwrap_or([0.7, 0.7, 0.7, 1.0]);
+        let colour = visuals
+            .first()
+            .map(|v| v.rgba)
+            .unwrap_or([0.7, 0.7, 0.7, 1.0]);
         let mut collisions = Vec::new();
         for (k, c) in l.collision.iter().enumerate() {
             let what = format!("collision {k} of link `{}`", l.name);
@@ -343,11 +411,19 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
             }
         };
         let axis_v = Vector3::from(j.axis.xyz.0);
-        if kind != JointKind::Fixed && !(axis_v.norm() > 1e-9 && axis_v.iter().all(|v| v.is_finite()))
+        if kind != JointKind::Fixed
+            && !(axis_v.norm() > 1e-9 && axis_v.iter().all(|v| v.is_finite()))
         {
-            return Err(invalid(origin, format!("joint `{}` has a zero or invalid axis", j.name)));
+            return Err(invalid(
+                origin,
+                format!("joint `{}` has a zero or invalid axis", j.name),
+            ));
         }
-        let axis = Unit::new_normalize(if axis_v.norm() > 1e-9 { axis_v } else { Vector3::x() });
+        let axis = Unit::new_normalize(if axis_v.norm() > 1e-9 {
+            axis_v
+        } else {
+            Vector3::x()
+        });
         let limits = match j.joint_type {
             urdf_rs::JointType::Continuous => [f64::NEG_INFINITY, f64::INFINITY],
             _ if kind == JointKind::Fixed => [0.0, 0.0],
@@ -356,13 +432,27 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
         if kind != JointKind::Fixed && !(limits[0] <= limits[1]) {
             return Err(invalid(
                 origin,
-                format!("joint `{}`: lower limit {} exceeds upper {}", j.name, limits[0], limits[1]),
+                format!(
+                    "joint `{}`: lower limit {} exceeds upper {}",
+                    j.name, limits[0], limits[1]
+                ),
             ));
         }
-        let (damping, friction) = j.dynamics.as_ref().map(|d| (d.damping, d.friction)).unwrap_or((0.0, 0.0));
-        for (name, v) in [("damping", damping), ("friction", friction), ("effort", j.limit.effort)] {
+        let (damping, friction) = j
+            .dynamics
+            .as_ref()
+            .map(|d| (d.damping, d.friction))
+            .unwrap_or((0.0, 0.0));
+        for (name, v) in [
+            ("damping", damping),
+            ("friction", friction),
+            ("effort", j.limit.effort),
+        ] {
             if !v.is_finite() || v < 0.0 {
-                return Err(invalid(origin, format!("joint `{}`: {name} must be >= 0, got {v}", j.name)));
+                return Err(invalid(
+                    origin,
+                    format!("joint `{}`: {name} must be >= 0, got {v}", j.name),
+                ));
             }
         }
         let child = new_index[&old_child];
@@ -384,26 +474,65 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
     }
 
     for a in &ext.joint_armature {
-        let Some(j) = joints.iter_mut().find(|j| j.name == a.joint && j.kind != JointKind::Fixed) else {
-            return Err(invalid(origin, format!("<joint_armature> names joint `{}`, which is not a movable joint", a.joint)));
+        let Some(j) = joints
+            .iter_mut()
+            .find(|j| j.name == a.joint && j.kind != JointKind::Fixed)
+        else {
+            return Err(invalid(
+                origin,
+                format!(
+                    "<joint_armature> names joint `{}`, which is not a movable joint",
+                    a.joint
+                ),
+            ));
         };
         if !a.value.is_finite() || a.value < 0.0 {
-            return Err(invalid(origin, format!("joint `{}`: armature must be >= 0, got {}", a.joint, a.value)));
+            return Err(invalid(
+                origin,
+                format!(
+                    "joint `{}`: armature must be >= 0, got {}",
+                    a.joint, a.value
+                ),
+            ));
         }
         j.armature = a.value;
     }
     let mut actuators = Vec::new();
     for a in &ext.position_actuator {
-        if !joints.iter().any(|j| j.name == a.joint && j.kind != JointKind::Fixed) {
-            return Err(invalid(origin, format!("<position_actuator> names joint `{}`, which is not a movable joint", a.joint)));
+        if !joints
+            .iter()
+            .any(|j| j.name == a.joint && j.kind != JointKind::Fixed)
+        {
+            return Err(invalid(
+                origin,
+                format!(
+                    "<position_actuator> names joint `{}`, which is not a movable joint",
+                    a.joint
+                ),
+            ));
         }
-        if !(a.kp.is_finite() && a.kp > 0.0) || !(a.ctrl_lower <= a.ctrl_upper) {
-            return Err(invalid(origin, format!("<position_actuator> on `{}`: need kp > 0 and ctrl_lower <= ctrl_upper", a.joint)));
+        if !(a.kp.is_finite() && a.kp > 0.0 && a.ctrl_lower <= a.ctrl_upper) {
+            return Err(invalid(
+                origin,
+                format!(
+                    "<position_actuator> on `{}`: need kp > 0 and ctrl_lower <= ctrl_upper",
+                    a.joint
+                ),
+            ));
         }
-        actuators.push(PositionActuator { joint: a.joint.clone(), kp: a.kp, ctrl_range: [a.ctrl_lower, a.ctrl_upper] });
+        actuators.push(PositionActuator {
+            joint: a.joint.clone(),
+            kp: a.kp,
+            ctrl_range: [a.ctrl_lower, a.ctrl_upper],
+        });
     }
 
-    Ok(RobotDescription { name: robot.name, links, joints, actuators })
+    Ok(RobotDescription {
+        name: robot.name,
+        links,
+        joints,
+        actuators,
+    })
 }
 
 #[cfg(test)]
@@ -427,7 +556,12 @@ mod tests {
         assert_eq!(r.joints[0].armature, 0.25);
         assert_eq!(r.joints[0].damping, 0.5);
         assert_eq!(r.links[1].material.friction, [2.0, 0.05, 0.0001]);
-        assert_eq!(r.links[1].collisions[0].shape, GeomShape::Box { half: Vector3::new(0.05, 0.1, 0.15) });
+        assert_eq!(
+            r.links[1].collisions[0].shape,
+            GeomShape::Box {
+                half: Vector3::new(0.05, 0.1, 0.15)
+            }
+        );
     }
 
     fn err(text: &str) -> String {
@@ -454,7 +588,10 @@ mod tests {
 
     #[test]
     fn mesh_and_bad_extension_are_rejected() {
-        let e = err(&TINY.replace(r#"<box size="0.1 0.2 0.3"/>"#, r#"<mesh filename="x.stl"/>"#));
+        let e = err(&TINY.replace(
+            r#"<box size="0.1 0.2 0.3"/>"#,
+            r#"<mesh filename="x.stl"/>"#,
+        ));
         assert!(e.contains("mesh `x.stl` is not supported"), "{e}");
         let e = err(&TINY.replace(r#"joint_armature joint="j""#, r#"joint_armature joint="k""#));
         assert!(e.contains("names joint `k`"), "{e}");

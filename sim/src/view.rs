@@ -26,8 +26,20 @@ fn rgb(rgba: &[f64; 4]) -> [u8; 3] {
 fn shape(s: &GeomShape) -> Shape {
     match *s {
         GeomShape::Box { half } => Shape::Box { half },
-        GeomShape::Cylinder { radius, half_length } => Shape::Cylinder { radius, half_length },
-        GeomShape::Capsule { radius, half_length } => Shape::Capsule { radius, half_length },
+        GeomShape::Cylinder {
+            radius,
+            half_length,
+        } => Shape::Cylinder {
+            radius,
+            half_length,
+        },
+        GeomShape::Capsule {
+            radius,
+            half_length,
+        } => Shape::Capsule {
+            radius,
+            half_length,
+        },
         GeomShape::Sphere { radius } => Shape::Sphere { radius },
     }
 }
@@ -39,18 +51,50 @@ fn at(x: f64, y: f64, z: f64) -> Isometry3<f64> {
 /// The static part of the scene: floor, table with legs, the robot's mount.
 pub fn static_primitives() -> Vec<Primitive> {
     let mut out = vec![
-        Primitive::new(Shape::Plane { half_x: 3.0, half_y: 3.0 }, at(0.0, 0.0, 0.0), FLOOR_RGB),
         Primitive::new(
-            Shape::Box { half: Vector3::from(scene::TABLE_HALF) },
-            Isometry3::from_parts(Translation3::from(scene::table_center()), UnitQuaternion::identity()),
+            Shape::Plane {
+                half_x: 3.0,
+                half_y: 3.0,
+            },
+            at(0.0, 0.0, 0.0),
+            FLOOR_RGB,
+        ),
+        Primitive::new(
+            Shape::Box {
+                half: Vector3::from(scene::TABLE_HALF),
+            },
+            Isometry3::from_parts(
+                Translation3::from(scene::table_center()),
+                UnitQuaternion::identity(),
+            ),
             TABLE_RGB,
         ),
     ];
     for (x, y) in [(0.35, 0.35), (0.35, -0.35), (-0.35, 0.35), (-0.35, -0.35)] {
-        out.push(Primitive::new(Shape::Cylinder { radius: 0.025, half_length: 0.375 }, at(x, y, 0.375), LEG_RGB));
+        out.push(Primitive::new(
+            Shape::Cylinder {
+                radius: 0.025,
+                half_length: 0.375,
+            },
+            at(x, y, 0.375),
+            LEG_RGB,
+        ));
     }
-    out.push(Primitive::new(Shape::Cylinder { radius: 0.18, half_length: 0.31 }, at(-0.58, 0.0, 0.632), MOUNT_RGB));
-    out.push(Primitive::new(Shape::Box { half: Vector3::new(0.385, 0.35, 0.155) }, at(-0.6825, 0.0, 0.164), MOUNT_RGB));
+    out.push(Primitive::new(
+        Shape::Cylinder {
+            radius: 0.18,
+            half_length: 0.31,
+        },
+        at(-0.58, 0.0, 0.632),
+        MOUNT_RGB,
+    ));
+    out.push(Primitive::new(
+        Shape::Box {
+            half: Vector3::new(0.385, 0.35, 0.155),
+        },
+        at(-0.6825, 0.0, 0.164),
+        MOUNT_RGB,
+    ));
     out
 }
 
@@ -58,12 +102,22 @@ pub fn static_primitives() -> Vec<Primitive> {
 pub fn push_robot(model: &RobotModel, kin: &Kinematics, out: &mut Vec<Primitive>) {
     for (i, link) in model.description().links.iter().enumerate() {
         for v in &link.visuals {
-            out.push(Primitive::new(shape(&v.shape), kin.pose(i) * v.origin, rgb(&v.rgba)));
+            out.push(Primitive::new(
+                shape(&v.shape),
+                kin.pose(i) * v.origin,
+                rgb(&v.rgba),
+            ));
         }
     }
 }
 
 /// The box of `condition` at `pose`.
 pub fn cube_primitive(condition: &Condition, pose: Isometry3<f64>) -> Primitive {
-    Primitive::new(Shape::Box { half: Vector3::from(condition.half_size) }, pose, CUBE_RGB)
+    Primitive::new(
+        Shape::Box {
+            half: Vector3::from(condition.half_size),
+        },
+        pose,
+        CUBE_RGB,
+    )
 }

@@ -32,7 +32,11 @@ fn condition(half: [f64; 3], mass: f64, friction: f64, cap: f64) -> Condition {
     c
 }
 
-const LEGACY: [f64; 3] = [0.021184340710261363, 0.021703098901018705, 0.020551336861558217];
+const LEGACY: [f64; 3] = [
+    0.021184340710261363,
+    0.021703098901018705,
+    0.020551336861558217,
+];
 
 macro_rules! for_each_backend {
     ($($name:ident),* $(,)?) => {$(
@@ -65,15 +69,28 @@ for_each_backend!(
 fn resting_box_support_force_equals_weight(kind: BackendKind) {
     // Σ table normal force on a resting box = m g within 1% (quasi-static, 0.5 s after a 1 mm drop).
     let mut sim = Sim::new(kind).unwrap();
-    for (half, mass) in [(LEGACY, 0.06), ([0.026, 0.020, 0.014], 0.25), ([0.018, 0.018, 0.030], 0.5), ([0.030, 0.015, 0.018], 0.12)] {
+    for (half, mass) in [
+        (LEGACY, 0.06),
+        ([0.026, 0.020, 0.014], 0.25),
+        ([0.018, 0.018, 0.030], 0.5),
+        ([0.030, 0.015, 0.018], 0.12),
+    ] {
         let c = condition(half, mass, 0.6, 20.0);
         sim.reset(&c).unwrap();
         for _ in 0..10 {
             sim.step_action(&[0.0; 7], |_| {}).unwrap();
         }
-        let support: f64 = sim.contacts().iter().filter(|k| k.partner == Partner::Table).map(|k| k.force.z).sum();
+        let support: f64 = sim
+            .contacts()
+            .iter()
+            .filter(|k| k.partner == Partner::Table)
+            .map(|k| k.force.z)
+            .sum();
         let w = mass * 9.81;
-        assert!((support - w).abs() < 0.01 * w, "mass {mass}: support {support} vs weight {w}");
+        assert!(
+            (support - w).abs() < 0.01 * w,
+            "mass {mass}: support {support} vs weight {w}"
+        );
         assert!((sim.tactile().support_force - w).abs() < 0.01 * w);
     }
 }
@@ -120,7 +137,10 @@ fn joint_torque_gives_the_acceleration_the_mass_matrix_predicts(kind: BackendKin
         let pred = m.lu().solve(&rhs).unwrap();
         let meas = DVector::from_iterator(9, qd.iter().map(|v| v / dt));
         let rel = (&meas - &pred).norm() / pred.norm();
-        assert!(rel < 1e-3, "trial {trial}: relative error {rel}\nmeasured {meas}\npredicted {pred}");
+        assert!(
+            rel < 1e-3,
+            "trial {trial}: relative error {rel}\nmeasured {meas}\npredicted {pred}"
+        );
     }
 }
 
@@ -138,7 +158,8 @@ fn osc_holds_the_reset_pose_and_tracks_a_vertical_step(kind: BackendKind) {
     // A fixed goal 5 cm above: within 3 mm after 1 s (500 substeps of OSC torques).
     let site = sim.grip_site_pose();
     let goal = site.translation.vector + Vector3::new(0.0, 0.0, 0.05);
-    sim.osc_mut().set_goal_pose(goal, *site.rotation.to_rotation_matrix().matrix());
+    sim.osc_mut()
+        .set_goal_pose(goal, *site.rotation.to_rotation_matrix().matrix());
     for _ in 0..500 {
         sim.control_substep().unwrap();
         sim.backend_mut().step().unwrap();
@@ -172,7 +193,11 @@ fn squeeze_normal_force_equals_the_actuator_force(kind: BackendKind) {
                 let kp = 1000.0;
                 let stretch = (q[7 + k] - targets[k]).abs();
                 let expect = (kp * stretch).min(cap);
-                assert!((seen[k] - expect).abs() < 0.02 * expect, "cap {cap} past {past} finger {k}: normal {} vs {expect}", seen[k]);
+                assert!(
+                    (seen[k] - expect).abs() < 0.02 * expect,
+                    "cap {cap} past {past} finger {k}: normal {} vs {expect}",
+                    seen[k]
+                );
             }
         }
     }
@@ -190,13 +215,28 @@ fn a_lifted_box_hangs_on_finger_friction_and_rises_with_the_gripper(kind: Backen
     let tac = last.substep_tactile_n.last().unwrap();
     let w = c.mass * 9.81;
     let shear = tac[1] + tac[4];
-    assert!((shear - w).abs() < 0.02 * w, "Σ t1 = {shear} N vs m g = {w} N");
-    assert!(last.substep_support_n.iter().all(|s| *s == 0.0), "box still on the table");
+    assert!(
+        (shear - w).abs() < 0.02 * w,
+        "Σ t1 = {shear} N vs m g = {w} N"
+    );
+    assert!(
+        last.substep_support_n.iter().all(|s| *s == 0.0),
+        "box still on the table"
+    );
     let site_rise = last.site_z_m - before.site_z_m;
     let box_rise = last.cube_height_m - before.cube_height_m;
-    assert!((site_rise - 0.10).abs() < 3e-3, "grip site rose {site_rise} m");
-    assert!((box_rise - site_rise).abs() < 2e-3, "box rose {box_rise} m, gripper {site_rise} m");
-    assert!(tac[0] > 0.98 * 12.0 && tac[3] > 0.98 * 12.0, "squeeze at the cap: {tac:?}");
+    assert!(
+        (site_rise - 0.10).abs() < 3e-3,
+        "grip site rose {site_rise} m"
+    );
+    assert!(
+        (box_rise - site_rise).abs() < 2e-3,
+        "box rose {box_rise} m, gripper {site_rise} m"
+    );
+    assert!(
+        tac[0] > 0.98 * 12.0 && tac[3] > 0.98 * 12.0,
+        "squeeze at the cap: {tac:?}"
+    );
 }
 
 fn same_condition_gives_byte_identical_substep_traces(kind: BackendKind) {
@@ -222,12 +262,15 @@ fn same_condition_gives_byte_identical_substep_traces(kind: BackendKind) {
 
 fn bad_input_is_a_clear_error(kind: BackendKind) {
     // Malformed URDF.
-    let e = vtlift_sim::urdf::load_urdf_str("<robot name='x'><link name='a'>", "<bad>").unwrap_err();
+    let e =
+        vtlift_sim::urdf::load_urdf_str("<robot name='x'><link name='a'>", "<bad>").unwrap_err();
     assert!(e.to_string().contains("malformed URDF"), "{e}");
     // A robot without the right finger.
     let mut robot = vtlift_sim::assets::panda();
     robot.links.retain(|l| l.name != "panda_rightfinger_tip");
-    let e = backend::create_with(kind, robot).err().expect("missing link rejected");
+    let e = backend::create_with(kind, robot)
+        .err()
+        .expect("missing link rejected");
     let _ = RapierBackend::new;
     assert!(e.to_string().contains("panda_rightfinger_tip"), "{e}");
     // A negative mass in a condition.
@@ -235,13 +278,27 @@ fn bad_input_is_a_clear_error(kind: BackendKind) {
     let mut c = base_condition();
     c.mass = -0.1;
     let e = sim.reset(&c).unwrap_err();
-    assert!(e.to_string().contains("mass") && e.to_string().contains("-0.1"), "{e}");
+    assert!(
+        e.to_string().contains("mass") && e.to_string().contains("-0.1"),
+        "{e}"
+    );
     // NaN torques and actions.
     sim.reset(&base_condition()).unwrap();
-    let e = sim.backend_mut().set_arm_torques(&[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap_err();
-    assert!(e.to_string().contains("non-finite arm torque at index 1"), "{e}");
-    let e = sim.step_action(&[0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0, 0.0], |_| {}).unwrap_err();
-    assert!(e.to_string().contains("non-finite action at index 2"), "{e}");
+    let e = sim
+        .backend_mut()
+        .set_arm_torques(&[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0])
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("non-finite arm torque at index 1"),
+        "{e}"
+    );
+    let e = sim
+        .step_action(&[0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0, 0.0], |_| {})
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("non-finite action at index 2"),
+        "{e}"
+    );
     assert_eq!(sim.actions_done(), 0, "a rejected action moves nothing");
 }
 

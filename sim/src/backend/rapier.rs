@@ -184,7 +184,10 @@ impl RapierBackend {
     /// A backend with explicit solver settings.
     pub fn with_params(robot: RobotDescription, params: RapierParams) -> Result<Self> {
         collision::check_robot(&robot)?;
-        if params.solver_iterations == 0 || !(params.contact_hz > 0.0) || !(params.static_contact_hz > 0.0) {
+        if params.solver_iterations == 0
+            || !(params.contact_hz > 0.0)
+            || !(params.static_contact_hz > 0.0)
+        {
             return Err(SimError::InvalidParameter {
                 name: "rapier solver settings".into(),
                 value: params.contact_hz,
@@ -192,7 +195,11 @@ impl RapierBackend {
             });
         }
         let model = RobotModel::new(robot.clone(), scene::robot_base());
-        for (d, name) in scene::ARM_JOINTS.iter().chain(scene::FINGER_JOINTS.iter()).enumerate() {
+        for (d, name) in scene::ARM_JOINTS
+            .iter()
+            .chain(scene::FINGER_JOINTS.iter())
+            .enumerate()
+        {
             if model.dof_index(name) != Some(d) {
                 return Err(SimError::UrdfInvalid {
                     origin: robot.name.clone(),
@@ -203,11 +210,22 @@ impl RapierBackend {
         let mut kp = [0.0; 2];
         let mut ctrl_range = [[0.0; 2]; 2];
         for (k, j) in scene::FINGER_JOINTS.iter().enumerate() {
-            let a = robot.actuators.iter().find(|a| a.joint == *j).expect("checked by check_robot");
+            let a = robot
+                .actuators
+                .iter()
+                .find(|a| a.joint == *j)
+                .expect("checked by check_robot");
             kp[k] = a.kp;
             ctrl_range[k] = a.ctrl_range;
         }
-        Ok(RapierBackend { robot, model, params, kp, ctrl_range, world: None })
+        Ok(RapierBackend {
+            robot,
+            model,
+            params,
+            kp,
+            ctrl_range,
+            world: None,
+        })
     }
 
     /// The solver settings.
@@ -216,7 +234,9 @@ impl RapierBackend {
     }
 
     fn world(&self) -> &World {
-        self.world.as_ref().expect("RapierBackend used before reset()")
+        self.world
+            .as_ref()
+            .expect("RapierBackend used before reset()")
     }
 
     fn build(&self, cond: &Condition) -> Result<World> {
@@ -252,18 +272,26 @@ impl RapierBackend {
         };
 
         // Table and floor.
-        let table = pw.bodies.insert(RigidBodyBuilder::fixed().translation(v3(&scene::table_center())));
+        let table = pw
+            .bodies
+            .insert(RigidBodyBuilder::fixed().translation(v3(&scene::table_center())));
         let [tx, ty, tz] = scene::TABLE_HALF;
         let h = pw.colliders.insert_with_parent(
-            material(ColliderBuilder::cuboid(tx as f32, ty as f32, tz as f32), scene::TABLE_FRICTION[0])
-                .collision_groups(groups(Class::Table)),
+            material(
+                ColliderBuilder::cuboid(tx as f32, ty as f32, tz as f32),
+                scene::TABLE_FRICTION[0],
+            )
+            .collision_groups(groups(Class::Table)),
             table,
             &mut pw.bodies,
         );
         partners.push((h, Partner::Table));
-        let floor = pw.bodies.insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)));
+        let floor = pw
+            .bodies
+            .insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)));
         let h = pw.colliders.insert_with_parent(
-            material(ColliderBuilder::cuboid(3.0, 3.0, 0.05), 1.0).collision_groups(groups(Class::Floor)),
+            material(ColliderBuilder::cuboid(3.0, 3.0, 0.05), 1.0)
+                .collision_groups(groups(Class::Floor)),
             floor,
             &mut pw.bodies,
         );
@@ -283,8 +311,11 @@ impl RapierBackend {
         );
         let [hx, hy, hz] = cond.half_size;
         let cube_collider = pw.colliders.insert_with_parent(
-            material(ColliderBuilder::cuboid(hx as f32, hy as f32, hz as f32), cond.friction)
-                .collision_groups(groups(Class::Cube)),
+            material(
+                ColliderBuilder::cuboid(hx as f32, hy as f32, hz as f32),
+                cond.friction,
+            )
+            .collision_groups(groups(Class::Cube)),
             cube,
             &mut pw.bodies,
         );
@@ -296,10 +327,19 @@ impl RapierBackend {
         let n = desc.links.len();
         // group[i] = the link whose rapier body carries link i.
         let mut group = vec![0usize; n];
-        let compliant = |i: usize| self.params.pad_stiffness > 0.0 && scene::PAD_LINKS.contains(&desc.links[i].name.as_str());
+        let compliant = |i: usize| {
+            self.params.pad_stiffness > 0.0
+                && scene::PAD_LINKS.contains(&desc.links[i].name.as_str())
+        };
         for i in 1..n {
-            let j = &desc.joints[desc.links[i].parent_joint.expect("non-root link has a joint")];
-            group[i] = if j.kind == JointKind::Fixed && !compliant(i) { group[j.parent] } else { i };
+            let j = &desc.joints[desc.links[i]
+                .parent_joint
+                .expect("non-root link has a joint")];
+            group[i] = if j.kind == JointKind::Fixed && !compliant(i) {
+                group[j.parent]
+            } else {
+                i
+            };
         }
         let mut handles: Vec<Option<RigidBodyHandle>> = vec![None; n];
         let mut robot_bodies = Vec::new();
@@ -330,7 +370,10 @@ impl RapierBackend {
                 if mass <= 0.0 {
                     return Err(SimError::UrdfInvalid {
                         origin: desc.name.clone(),
-                        message: format!("link `{}` and its welded children have no mass", desc.links[g].name),
+                        message: format!(
+                            "link `{}` and its welded children have no mass",
+                            desc.links[g].name
+                        ),
                     });
                 }
                 let com = first / mass;
@@ -340,7 +383,11 @@ impl RapierBackend {
                     inertia += ic + *m * (Matrix3::identity() * d.dot(&d) - d * d.transpose());
                 }
                 RigidBodyBuilder::dynamic()
-                    .additional_mass_properties(MassProperties::with_inertia_matrix(v3(&com), mass as f32, mat3(&inertia)))
+                    .additional_mass_properties(MassProperties::with_inertia_matrix(
+                        v3(&com),
+                        mass as f32,
+                        mat3(&inertia),
+                    ))
                     .can_sleep(false)
             };
             let handle = pw.bodies.insert(builder.pose(pose(frame)));
@@ -372,19 +419,28 @@ impl RapierBackend {
                         crate::robot::description::GeomShape::Box { half } => {
                             ColliderBuilder::cuboid(half.x as f32, half.y as f32, half.z as f32)
                         }
-                        crate::robot::description::GeomShape::Cylinder { radius, half_length } => {
+                        crate::robot::description::GeomShape::Cylinder {
+                            radius,
+                            half_length,
+                        } => {
                             // rapier cylinders run along y; rotate to our z convention.
                             ColliderBuilder::cylinder(*half_length as f32, *radius as f32)
                                 .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
                         }
-                        crate::robot::description::GeomShape::Capsule { radius, half_length } => {
-                            ColliderBuilder::capsule_z(*half_length as f32, *radius as f32)
+                        crate::robot::description::GeomShape::Capsule {
+                            radius,
+                            half_length,
+                        } => ColliderBuilder::capsule_z(*half_length as f32, *radius as f32),
+                        crate::robot::description::GeomShape::Sphere { radius } => {
+                            ColliderBuilder::ball(*radius as f32)
                         }
-                        crate::robot::description::GeomShape::Sphere { radius } => ColliderBuilder::ball(*radius as f32),
                     };
                     let local = rel * geom.origin;
                     let builder = material(shape, friction).collision_groups(groups(class));
-                    let builder = if matches!(geom.shape, crate::robot::description::GeomShape::Cylinder { .. }) {
+                    let builder = if matches!(
+                        geom.shape,
+                        crate::robot::description::GeomShape::Cylinder { .. }
+                    ) {
                         // Compose the cylinder's axis rotation with the geometry pose.
                         let p = pose(&local);
                         let r = Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2);
@@ -392,7 +448,9 @@ impl RapierBackend {
                     } else {
                         builder.position(pose(&local))
                     };
-                    let h = pw.colliders.insert_with_parent(builder, handle, &mut pw.bodies);
+                    let h = pw
+                        .colliders
+                        .insert_with_parent(builder, handle, &mut pw.bodies);
                     partners.push((h, partner));
                 }
             }
@@ -411,7 +469,9 @@ impl RapierBackend {
             let parent_in_group = kin.pose(g_parent).inverse() * kin.pose(j.parent);
             // A compliant pad slides along its finger's closing axis, expressed in the pad frame.
             let axis = if pad {
-                let finger_joint = &desc.joints[desc.links[j.parent].parent_joint.expect("pad's finger has a joint")];
+                let finger_joint = &desc.joints[desc.links[j.parent]
+                    .parent_joint
+                    .expect("pad's finger has a joint")];
                 j.origin.rotation.inverse() * finger_joint.axis.into_inner()
             } else {
                 j.axis.into_inner()
@@ -426,7 +486,10 @@ impl RapierBackend {
                 JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
                 _ => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
             };
-            let mut b = GenericJointBuilder::new(mask).local_frame1(frame1).local_frame2(frame2).contacts_enabled(false);
+            let mut b = GenericJointBuilder::new(mask)
+                .local_frame1(frame1)
+                .local_frame2(frame2)
+                .contacts_enabled(false);
             if limits[0].is_finite() && limits[1].is_finite() {
                 b = b.limits(axis_id, [limits[0] as f32, limits[1] as f32]);
             }
@@ -435,12 +498,22 @@ impl RapierBackend {
             let jh = pw
                 .multibody_joints
                 .insert(parent, child, b.build(), true)
-                .ok_or_else(|| SimError::Engine { engine: "rapier", message: format!("joint `{}` would close a loop", j.name) })?;
+                .ok_or_else(|| SimError::Engine {
+                    engine: "rapier",
+                    message: format!("joint `{}` would close a loop", j.name),
+                })?;
             if pad {
                 pads.push(child);
             } else {
                 joint_handles.push((ji, jh));
-                dofs.push(Dof { kind: j.kind, child, parent, axis_local: axis, assembly: 0, friction_loss: j.friction });
+                dofs.push(Dof {
+                    kind: j.kind,
+                    child,
+                    parent,
+                    axis_local: axis,
+                    assembly: 0,
+                    friction_loss: j.friction,
+                });
             }
         }
         let multibody_of = dofs[0].child;
@@ -451,11 +524,20 @@ impl RapierBackend {
         pw.integration_parameters.dt = scene::TIMESTEP_S as f32;
         // Dof offsets, damping, armature, dry friction and the reset configuration.
         {
-            let link_id = *pw.multibody_joints.rigid_body_link(multibody_of).expect("robot is a multibody");
-            let mb = pw.multibody_joints.get_multibody_mut(link_id.multibody).expect("multibody exists");
+            let link_id = *pw
+                .multibody_joints
+                .rigid_body_link(multibody_of)
+                .expect("robot is a multibody");
+            let mb = pw
+                .multibody_joints
+                .get_multibody_mut(link_id.multibody)
+                .expect("multibody exists");
             for (d, (ji, _)) in joint_handles.iter().enumerate() {
                 let child = dofs[d].child;
-                let lid = mb.links().position(|l| l.rigid_body_handle() == child).expect("child link in multibody");
+                let lid = mb
+                    .links()
+                    .position(|l| l.rigid_body_handle() == child)
+                    .expect("child link in multibody");
                 dofs[d].assembly = mb.link(lid).expect("link").assembly_id();
                 let j = &desc.joints[*ji];
                 let a = dofs[d].assembly;
@@ -463,14 +545,28 @@ impl RapierBackend {
                 mb.armature_mut()[a] = j.armature as f32;
             }
             for &child in &pads {
-                let lid = mb.links().position(|l| l.rigid_body_handle() == child).expect("pad link in multibody");
+                let lid = mb
+                    .links()
+                    .position(|l| l.rigid_body_handle() == child)
+                    .expect("pad link in multibody");
                 let a = mb.link(lid).expect("link").assembly_id();
                 mb.damping_mut()[a] = self.params.pad_damping as f32;
                 // Implicit spring on the pad's linear X coordinate, rest at the welded pose.
-                mb.link_mut(lid).expect("link").joint.set_spring(0, self.params.pad_stiffness as f32, 0.0);
+                mb.link_mut(lid).expect("link").joint.set_spring(
+                    0,
+                    self.params.pad_stiffness as f32,
+                    0.0,
+                );
             }
             if mb.ndofs() != dofs.len() + pads.len() {
-                return Err(SimError::Engine { engine: "rapier", message: format!("multibody has {} dofs, expected {}", mb.ndofs(), dofs.len() + pads.len()) });
+                return Err(SimError::Engine {
+                    engine: "rapier",
+                    message: format!(
+                        "multibody has {} dofs, expected {}",
+                        mb.ndofs(),
+                        dofs.len() + pads.len()
+                    ),
+                });
             }
             let mut disp = vec![0.0f32; mb.ndofs()];
             for (d, dof) in dofs.iter().enumerate() {
@@ -498,8 +594,13 @@ impl RapierBackend {
     }
 
     fn multibody(w: &World) -> &Multibody {
-        let id = w.pw.multibody_joints.rigid_body_link(w.multibody_of).expect("robot is a multibody");
-        w.pw.multibody_joints.get_multibody(id.multibody).expect("multibody exists")
+        let id =
+            w.pw.multibody_joints
+                .rigid_body_link(w.multibody_of)
+                .expect("robot is a multibody");
+        w.pw.multibody_joints
+            .get_multibody(id.multibody)
+            .expect("multibody exists")
     }
 
     fn apply_joint_forces(&mut self) {
@@ -548,15 +649,21 @@ impl RapierBackend {
         let c = w.pw.bodies[w.cube].translation();
         let q = self.qpos();
         let qd = self.qvel();
-        let bad = if !(c.is_finite() && c.x.abs() < 5.0 && c.y.abs() < 5.0 && c.z > -1.0 && c.z < 5.0) {
-            Some(format!("box centre at ({}, {}, {}) m", c.x, c.y, c.z))
-        } else if let Some(d) = q.iter().chain(qd.iter()).position(|v| !v.is_finite()) {
-            Some(format!("joint state component {d} is not finite"))
-        } else {
-            qd.iter().position(|v| v.abs() > 100.0).map(|d| format!("joint {d} velocity {} exceeds 100", qd[d]))
-        };
+        let bad =
+            if !(c.is_finite() && c.x.abs() < 5.0 && c.y.abs() < 5.0 && c.z > -1.0 && c.z < 5.0) {
+                Some(format!("box centre at ({}, {}, {}) m", c.x, c.y, c.z))
+            } else if let Some(d) = q.iter().chain(qd.iter()).position(|v| !v.is_finite()) {
+                Some(format!("joint state component {d} is not finite"))
+            } else {
+                qd.iter()
+                    .position(|v| v.abs() > 100.0)
+                    .map(|d| format!("joint {d} velocity {} exceeds 100", qd[d]))
+            };
         match bad {
-            Some(detail) => Err(SimError::Diverged { time_s: w.time, detail }),
+            Some(detail) => Err(SimError::Diverged {
+                time_s: w.time,
+                detail,
+            }),
             None => Ok(()),
         }
     }
@@ -601,7 +708,10 @@ impl Backend for RapierBackend {
         let mb = Self::multibody(w);
         let mut q = [0.0; 9];
         for (d, dof) in w.dofs.iter().enumerate() {
-            let link = mb.links().find(|l| l.rigid_body_handle() == dof.child).expect("dof link");
+            let link = mb
+                .links()
+                .find(|l| l.rigid_body_handle() == dof.child)
+                .expect("dof link");
             let c = link.joint().coords();
             q[d] = match dof.kind {
                 JointKind::Revolute => c[3] as f64,
@@ -642,7 +752,12 @@ impl Backend for RapierBackend {
             } else {
                 (pair.collider1, -1.0)
             };
-            let partner = w.partners.iter().find(|(h, _)| *h == other).map(|(_, p)| *p).unwrap_or(Partner::Other);
+            let partner = w
+                .partners
+                .iter()
+                .find(|(h, _)| *h == other)
+                .map(|(_, p)| *p)
+                .unwrap_or(Partner::Other);
             for m in pair.solver_manifolds() {
                 // Force on collider 1 points along −normal; tangents as rapier's solver builds them.
                 let dir1 = -m.data.normal;
@@ -650,7 +765,9 @@ impl Backend for RapierBackend {
                 let t2 = dir1.cross(t1);
                 for sc in m.data.solver_contacts.iter() {
                     let idx = sc.contact_indices()[0] as usize;
-                    let Some(pt) = m.points.get(idx) else { continue };
+                    let Some(pt) = m.points.get(idx) else {
+                        continue;
+                    };
                     let lam = pt.data.impulse as f64;
                     // Speculative contacts (separated, no impulse) are not contacts; MuJoCo
                     // reports only touching pairs.

@@ -20,7 +20,10 @@ pub struct GripperRate {
 impl GripperRate {
     /// A gripper whose two actuators have control ranges `ranges` (m), state zero.
     pub fn new(ranges: [[f64; 2]; 2]) -> Self {
-        GripperRate { c: [0.0; 2], ranges }
+        GripperRate {
+            c: [0.0; 2],
+            ranges,
+        }
     }
 
     /// The Panda's ranges: finger 1 [0, 0.04] m, finger 2 [−0.04, 0] m.

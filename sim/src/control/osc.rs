@@ -31,7 +31,12 @@ pub struct OscParams {
 
 impl Default for OscParams {
     fn default() -> Self {
-        OscParams { kp: 150.0, damping_ratio: 1.0, null_kp: 10.0, output_max: [0.05, 0.5] }
+        OscParams {
+            kp: 150.0,
+            damping_ratio: 1.0,
+            null_kp: 10.0,
+            output_max: [0.05, 0.5],
+        }
     }
 }
 
@@ -98,7 +103,14 @@ impl Osc {
         for (d, e) in effort.iter_mut().enumerate() {
             *e = model.dof_joint(d).effort;
         }
-        Osc { params, site_link, goal_pos: Vector3::zeros(), goal_rot: Matrix3::identity(), q_null, effort }
+        Osc {
+            params,
+            site_link,
+            goal_pos: Vector3::zeros(),
+            goal_rot: Matrix3::identity(),
+            q_null,
+            effort,
+        }
     }
 
     /// The gains.

@@ -15,7 +15,10 @@ use crate::scene;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 fn engine(e: MjError) -> SimError {
-    SimError::Engine { engine: "mujoco", message: e.to_string() }
+    SimError::Engine {
+        engine: "mujoco",
+        message: e.to_string(),
+    }
 }
 
 struct Model {
@@ -44,11 +47,15 @@ impl MujocoBackend {
     }
 
     fn m(&self) -> &Model {
-        self.model.as_ref().expect("MujocoBackend used before reset()")
+        self.model
+            .as_ref()
+            .expect("MujocoBackend used before reset()")
     }
 
     fn m_mut(&mut self) -> &mut Model {
-        self.model.as_mut().expect("MujocoBackend used before reset()")
+        self.model
+            .as_mut()
+            .expect("MujocoBackend used before reset()")
     }
 
     /// The underlying MuJoCo simulation (for cross-checks of the robot model).
@@ -66,12 +73,18 @@ impl MujocoBackend {
         let xml = mjcf::scene_xml(&self.robot, cond);
         let mut sim = MjSim::from_xml_str(&xml).map_err(engine)?;
         let id = |sim: &MjSim, kind, name: &str| {
-            sim.name_to_id(kind, name)
-                .ok_or_else(|| SimError::Engine { engine: "mujoco", message: format!("generated model has no {kind:?} `{name}`") })
+            sim.name_to_id(kind, name).ok_or_else(|| SimError::Engine {
+                engine: "mujoco",
+                message: format!("generated model has no {kind:?} `{name}`"),
+            })
         };
         let mut qpos_adr = [0; 9];
         let mut dof_adr = [0; 9];
-        for (d, name) in scene::ARM_JOINTS.iter().chain(scene::FINGER_JOINTS.iter()).enumerate() {
+        for (d, name) in scene::ARM_JOINTS
+            .iter()
+            .chain(scene::FINGER_JOINTS.iter())
+            .enumerate()
+        {
             let j = id(&sim, ObjKind::Joint, name)?;
             qpos_adr[d] = sim.jnt_qposadr(j).map_err(engine)?;
             dof_adr[d] = sim.jnt_dofadr(j).map_err(engine)?;
@@ -80,8 +93,16 @@ impl MujocoBackend {
         let cube_qpos = sim.jnt_qposadr(cj).map_err(engine)?;
         let cube_dof = sim.jnt_dofadr(cj).map_err(engine)?;
         let actuators = [
-            id(&sim, ObjKind::Actuator, &mjcf::actuator_name(scene::FINGER_JOINTS[0]))?,
-            id(&sim, ObjKind::Actuator, &mjcf::actuator_name(scene::FINGER_JOINTS[1]))?,
+            id(
+                &sim,
+                ObjKind::Actuator,
+                &mjcf::actuator_name(scene::FINGER_JOINTS[0]),
+            )?,
+            id(
+                &sim,
+                ObjKind::Actuator,
+                &mjcf::actuator_name(scene::FINGER_JOINTS[1]),
+            )?,
         ];
         let cube_geom = id(&sim, ObjKind::Geom, mjcf::CUBE_GEOM)?;
         let mut partners = vec![Partner::Other; sim.ngeom()];
@@ -108,7 +129,16 @@ impl MujocoBackend {
         sim.ctrl_mut()[actuators[0]] = q0[7];
         sim.ctrl_mut()[actuators[1]] = q0[8];
         sim.forward().map_err(engine)?;
-        Ok(Model { sim, qpos_adr, dof_adr, cube_qpos, cube_dof, actuators, cube_geom, partners })
+        Ok(Model {
+            sim,
+            qpos_adr,
+            dof_adr,
+            cube_qpos,
+            cube_dof,
+            actuators,
+            cube_geom,
+            partners,
+        })
     }
 }
 
@@ -145,24 +175,45 @@ impl Backend for MujocoBackend {
 
     fn step(&mut self) -> Result<()> {
         let m = self.m_mut();
-        let before = [MjWarning::BadQpos, MjWarning::BadQvel, MjWarning::BadQacc].map(|w| m.sim.warning_count(w));
+        let before = [MjWarning::BadQpos, MjWarning::BadQvel, MjWarning::BadQacc]
+            .map(|w| m.sim.warning_count(w));
         let t_before = m.sim.time();
-        m.sim.step().map_err(|e| SimError::Diverged { time_s: m.sim.time(), detail: e.to_string() })?;
+        m.sim.step().map_err(|e| SimError::Diverged {
+            time_s: m.sim.time(),
+            detail: e.to_string(),
+        })?;
         // MuJoCo resets the state itself on a NaN or huge qpos/qvel/qacc and only warns.
-        let after = [MjWarning::BadQpos, MjWarning::BadQvel, MjWarning::BadQacc].map(|w| m.sim.warning_count(w));
+        let after = [MjWarning::BadQpos, MjWarning::BadQvel, MjWarning::BadQacc]
+            .map(|w| m.sim.warning_count(w));
         // (A reset also clears the counters before counting, so time running backwards is the
         // tell-tale when a counter was already non-zero.)
-        if let Some(k) = (0..3).find(|&k| after[k] > before[k] || (after[k] > 0 && m.sim.time() < t_before)) {
+        if let Some(k) =
+            (0..3).find(|&k| after[k] > before[k] || (after[k] > 0 && m.sim.time() < t_before))
+        {
             let what = ["qpos", "qvel", "qacc"][k];
-            return Err(SimError::Diverged { time_s: m.sim.time(), detail: format!("MuJoCo found a bad {what} and reset the state") });
+            return Err(SimError::Diverged {
+                time_s: m.sim.time(),
+                detail: format!("MuJoCo found a bad {what} and reset the state"),
+            });
         }
-        let bad = m.sim.qpos().iter().chain(m.sim.qvel().iter()).position(|v| !v.is_finite());
+        let bad = m
+            .sim
+            .qpos()
+            .iter()
+            .chain(m.sim.qvel().iter())
+            .position(|v| !v.is_finite());
         if let Some(i) = bad {
-            return Err(SimError::Diverged { time_s: m.sim.time(), detail: format!("state component {i} is not finite") });
+            return Err(SimError::Diverged {
+                time_s: m.sim.time(),
+                detail: format!("state component {i} is not finite"),
+            });
         }
         let c = self.cube_pose().translation.vector;
         if c.x.abs() > 5.0 || c.y.abs() > 5.0 || c.z < -1.0 || c.z > 5.0 {
-            return Err(SimError::Diverged { time_s: self.time(), detail: format!("box centre at ({}, {}, {}) m", c.x, c.y, c.z) });
+            return Err(SimError::Diverged {
+                time_s: self.time(),
+                detail: format!("box centre at ({}, {}, {}) m", c.x, c.y, c.z),
+            });
         }
         Ok(())
     }
@@ -197,7 +248,10 @@ impl Backend for MujocoBackend {
         let v = &m.sim.qvel()[m.cube_dof..m.cube_dof + 6];
         // Free joint: linear velocity in the world frame, angular velocity in the body frame.
         let w_local = Vector3::new(v[3], v[4], v[5]);
-        (self.cube_pose().rotation * w_local, Vector3::new(v[0], v[1], v[2]))
+        (
+            self.cube_pose().rotation * w_local,
+            Vector3::new(v[0], v[1], v[2]),
+        )
     }
 
     fn cube_contacts(&self, out: &mut Vec<CubeContact>) {

@@ -55,10 +55,28 @@ mod tests {
 
     #[test]
     fn phase_boundaries() {
-        let cases = [(0, 0), (43, 0), (44, 1), (61, 1), (62, 2), (77, 2), (78, 3), (111, 3), (112, 4), (134, 4), (135, 5), (149, 5)];
+        let cases = [
+            (0, 0),
+            (43, 0),
+            (44, 1),
+            (61, 1),
+            (62, 2),
+            (77, 2),
+            (78, 3),
+            (111, 3),
+            (112, 4),
+            (134, 4),
+            (135, 5),
+            (149, 5),
+        ];
         for (t, p) in cases {
             assert_eq!(phase(t), p, "t = {t}");
         }
-        assert!(!in_intervention(43) && in_intervention(44) && in_intervention(134) && !in_intervention(135));
+        assert!(
+            !in_intervention(43)
+                && in_intervention(44)
+                && in_intervention(134)
+                && !in_intervention(135)
+        );
     }
 }

@@ -33,7 +33,9 @@ impl ScriptNoise {
 
     /// Zero noise.
     pub fn zero() -> Self {
-        ScriptNoise { steps: vec![[0.0; 3]; NOISE_STEPS.count()] }
+        ScriptNoise {
+            steps: vec![[0.0; 3]; NOISE_STEPS.count()],
+        }
     }
 
     /// The study's table for `seed`, or a fresh seeded draw if the seed is not a study seed.
@@ -62,15 +64,21 @@ impl ScriptNoise {
 fn study_table() -> &'static BTreeMap<u64, ScriptNoise> {
     static TABLE: OnceLock<BTreeMap<u64, ScriptNoise>> = OnceLock::new();
     TABLE.get_or_init(|| {
-        parse_noise_csv(crate::assets::SCRIPT_NOISE_CSV, "assets/protocol/script_noise.csv")
-            .expect("built-in script_noise.csv is valid (checked by tests)")
+        parse_noise_csv(
+            crate::assets::SCRIPT_NOISE_CSV,
+            "assets/protocol/script_noise.csv",
+        )
+        .expect("built-in script_noise.csv is valid (checked by tests)")
     })
 }
 
 /// Parses a noise table (columns `seed,t,noise_x,noise_y,noise_z`, every seed with all of
 /// t = 62..=134).
 pub fn parse_noise_csv(text: &str, origin: &str) -> Result<BTreeMap<u64, ScriptNoise>> {
-    let err = |line: usize, message: String| SimError::Data { origin: format!("{origin}:{line}"), message };
+    let err = |line: usize, message: String| SimError::Data {
+        origin: format!("{origin}:{line}"),
+        message,
+    };
     let mut raw: BTreeMap<u64, BTreeMap<usize, [f64; 3]>> = BTreeMap::new();
     for (i, line) in text.lines().enumerate().skip(1) {
         let line = line.trim_end_matches('\r');
@@ -81,11 +89,17 @@ pub fn parse_noise_csv(text: &str, origin: &str) -> Result<BTreeMap<u64, ScriptN
         if f.len() != 5 {
             return Err(err(i + 1, format!("expected 5 fields, found {}", f.len())));
         }
-        let seed: u64 = f[0].parse().map_err(|_| err(i + 1, format!("bad seed `{}`", f[0])))?;
-        let t: usize = f[1].parse().map_err(|_| err(i + 1, format!("bad step `{}`", f[1])))?;
+        let seed: u64 = f[0]
+            .parse()
+            .map_err(|_| err(i + 1, format!("bad seed `{}`", f[0])))?;
+        let t: usize = f[1]
+            .parse()
+            .map_err(|_| err(i + 1, format!("bad step `{}`", f[1])))?;
         let mut v = [0.0; 3];
         for k in 0..3 {
-            v[k] = f[2 + k].parse().map_err(|_| err(i + 1, format!("bad number `{}`", f[2 + k])))?;
+            v[k] = f[2 + k]
+                .parse()
+                .map_err(|_| err(i + 1, format!("bad number `{}`", f[2 + k])))?;
         }
         if !NOISE_STEPS.contains(&t) {
             return Err(err(i + 1, format!("step {t} outside 62..=134")));
@@ -95,9 +109,21 @@ pub fn parse_noise_csv(text: &str, origin: &str) -> Result<BTreeMap<u64, ScriptN
     let mut out = BTreeMap::new();
     for (seed, steps) in raw {
         if steps.len() != NOISE_STEPS.count() {
-            return Err(err(0, format!("seed {seed} has {} of {} noise steps", steps.len(), NOISE_STEPS.count())));
+            return Err(err(
+                0,
+                format!(
+                    "seed {seed} has {} of {} noise steps",
+                    steps.len(),
+                    NOISE_STEPS.count()
+                ),
+            ));
         }
-        out.insert(seed, ScriptNoise { steps: steps.into_values().collect() });
+        out.insert(
+            seed,
+            ScriptNoise {
+                steps: steps.into_values().collect(),
+            },
+        );
     }
     Ok(out)
 }
@@ -115,7 +141,14 @@ mod tests {
         }
         // First row of the shipped table.
         let n = ScriptNoise::for_seed(20350000).at(62);
-        assert_eq!(n, [-0.0005175874582391386, 0.0015775468026676168, 0.00020145000345929198]);
+        assert_eq!(
+            n,
+            [
+                -0.0005175874582391386,
+                0.0015775468026676168,
+                0.00020145000345929198
+            ]
+        );
         assert_eq!(ScriptNoise::for_seed(20350000).at(61), [0.0; 3]);
     }
 

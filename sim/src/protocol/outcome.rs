@@ -76,8 +76,15 @@ impl Outcome {
             intervention_peak_n: peak(obs, TAKEOVER + 1..=CONTROL_END),
             lower_peak_n: peak(obs, CONTROL_END + 1..=150),
             strict_longest,
-            max_height_m: obs.iter().map(|o| o.height).fold(f64::NEG_INFINITY, f64::max),
-            bilateral_contact_at_takeover: obs.iter().find(|o| o.i == TAKEOVER).map(|o| o.contact[0] && o.contact[1]).unwrap_or(false),
+            max_height_m: obs
+                .iter()
+                .map(|o| o.height)
+                .fold(f64::NEG_INFINITY, f64::max),
+            bilateral_contact_at_takeover: obs
+                .iter()
+                .find(|o| o.i == TAKEOVER)
+                .map(|o| o.contact[0] && o.contact[1])
+                .unwrap_or(false),
             native_success: longest_run(window().map(|o| o.success)) >= LIFT_RUN,
             native_return: obs.iter().filter(|o| o.i >= 1).map(|o| o.reward).sum(),
         }
@@ -106,7 +113,11 @@ mod tests {
                 success: heights(i) > 0.04,
                 grasp: false,
                 phase: crate::protocol::phase(i),
-                substep_normal_peak: if i == 0 { [0.0; 2] } else { [peaks(i), 0.5 * peaks(i)] },
+                substep_normal_peak: if i == 0 {
+                    [0.0; 2]
+                } else {
+                    [peaks(i), 0.5 * peaks(i)]
+                },
                 time: i as f64 * 0.05,
                 reward: 0.1,
             })
@@ -115,16 +126,40 @@ mod tests {
 
     #[test]
     fn ten_observations_lift_nine_do_not() {
-        let ten = Outcome::of(&trace(|i| if (100..110).contains(&i) { 0.12 } else { 0.0 }, |_| 1.0), 8.0);
+        let ten = Outcome::of(
+            &trace(
+                |i| if (100..110).contains(&i) { 0.12 } else { 0.0 },
+                |_| 1.0,
+            ),
+            8.0,
+        );
         assert_eq!(ten.strict_longest, 10);
         assert!(ten.strict_lift && ten.joint_success && !ten.force_violation);
-        let nine = Outcome::of(&trace(|i| if (100..109).contains(&i) { 0.12 } else { 0.0 }, |_| 1.0), 8.0);
+        let nine = Outcome::of(
+            &trace(
+                |i| if (100..109).contains(&i) { 0.12 } else { 0.0 },
+                |_| 1.0,
+            ),
+            8.0,
+        );
         assert_eq!(nine.strict_longest, 9);
         assert!(!nine.strict_lift && !nine.joint_success);
         // Exactly 0.10 m counts; heights after obs 135 do not.
-        let edge = Outcome::of(&trace(|i| if (126..=135).contains(&i) { 0.10 } else { 0.0 }, |_| 1.0), 8.0);
+        let edge = Outcome::of(
+            &trace(
+                |i| if (126..=135).contains(&i) { 0.10 } else { 0.0 },
+                |_| 1.0,
+            ),
+            8.0,
+        );
         assert!(edge.strict_lift);
-        let late = Outcome::of(&trace(|i| if (127..=140).contains(&i) { 0.2 } else { 0.0 }, |_| 1.0), 8.0);
+        let late = Outcome::of(
+            &trace(
+                |i| if (127..=140).contains(&i) { 0.2 } else { 0.0 },
+                |_| 1.0,
+            ),
+            8.0,
+        );
         assert_eq!(late.strict_longest, 9);
     }
 

@@ -15,7 +15,14 @@ use vtlift_rng::Rng;
 /// Box geometries: key and half sizes (m). The legacy cube is robosuite's random cube as the
 /// study compiled it (seed 20270915).
 pub const GEOMETRIES: [(&str, [f64; 3]); 5] = [
-    ("legacy_cube", [0.021184340710261363, 0.021703098901018705, 0.020551336861558217]),
+    (
+        "legacy_cube",
+        [
+            0.021184340710261363,
+            0.021703098901018705,
+            0.020551336861558217,
+        ],
+    ),
     ("squat_box", [0.026, 0.020, 0.014]),
     ("tall_box", [0.018, 0.018, 0.030]),
     ("wide_box", [0.030, 0.015, 0.018]),
@@ -75,18 +82,30 @@ pub fn feasible_pairs(domain: Domain, cap: f64) -> Vec<(f64, f64)> {
 
 /// One new condition of `domain` from `seed`. `geometry` overrides the geometry stream (the
 /// protocol assigns geometries by index); `split` and `index` label it.
-pub fn sample(domain: Domain, seed: u64, geometry: Option<&str>, split: &str, index: usize) -> Result<Condition> {
+pub fn sample(
+    domain: Domain,
+    seed: u64,
+    geometry: Option<&str>,
+    split: &str,
+    index: usize,
+) -> Result<Condition> {
     let mut s_geom = Rng::from_words(seed, &[0]);
     let mut s_phys = Rng::from_words(seed, &[1]);
     let mut s_cap = Rng::from_words(seed, &[2]);
     let mut s_nuis = Rng::from_words(seed, &[3]);
     let drawn = *s_geom.choice(domain_geometries(domain));
     let key = geometry.unwrap_or(drawn);
-    let half = geometry_half(key).ok_or_else(|| SimError::Data { origin: "sampler".into(), message: format!("unknown geometry `{key}`") })?;
+    let half = geometry_half(key).ok_or_else(|| SimError::Data {
+        origin: "sampler".into(),
+        message: format!("unknown geometry `{key}`"),
+    })?;
     let cap = *s_cap.choice(&CAPS);
     let pairs = feasible_pairs(domain, cap);
     if pairs.is_empty() {
-        return Err(SimError::Data { origin: "sampler".into(), message: format!("no feasible (mass, friction) pair in {domain} at cap {cap} N") });
+        return Err(SimError::Data {
+            origin: "sampler".into(),
+            message: format!("no feasible (mass, friction) pair in {domain} at cap {cap} N"),
+        });
     }
     let (mass, friction) = pairs[s_phys.index(pairs.len())];
     let grip_rate = *s_nuis.choice(&GRIP_RATES);
@@ -99,12 +118,22 @@ pub fn sample(domain: Domain, seed: u64, geometry: Option<&str>, split: &str, in
     }
     let behavior = s_nuis.below(4) as u8;
     let mut episode = Rng::for_purpose(seed, "episode");
-    let (x, y) = (episode.uniform(-0.018, 0.018), episode.uniform(-0.018, 0.018));
+    let (x, y) = (
+        episode.uniform(-0.018, 0.018),
+        episode.uniform(-0.018, 0.018),
+    );
     let c = Condition {
         split: split.into(),
         domain,
         index,
-        episode_id: format!("{}_{index:03}", if split == "test" { domain.name() } else { split }),
+        episode_id: format!(
+            "{}_{index:03}",
+            if split == "test" {
+                domain.name()
+            } else {
+                split
+            }
+        ),
         seed,
         controller: None,
         geometry: key.into(),
@@ -129,7 +158,15 @@ pub fn sample(domain: Domain, seed: u64, geometry: Option<&str>, split: &str, in
 pub fn sample_domain(domain: Domain, first_seed: u64, count: usize) -> Result<Vec<Condition>> {
     let geoms = domain_geometries(domain);
     (0..count)
-        .map(|i| sample(domain, first_seed + i as u64, Some(geoms[i % geoms.len()]), "test", i))
+        .map(|i| {
+            sample(
+                domain,
+                first_seed + i as u64,
+                Some(geoms[i % geoms.len()]),
+                "test",
+                i,
+            )
+        })
         .collect()
 }
 

@@ -65,7 +65,11 @@ impl Script {
             44..=61 => (0.0, 0.0, g),
             62..=77 => {
                 let dz = self.probe * 0.5 * (1.0 - (pi * (t as f64 - 62.0) / 16.0).cos());
-                let rate = if b == 1 && (68..72).contains(&t) { -0.18 } else { 0.25 * g };
+                let rate = if b == 1 && (68..72).contains(&t) {
+                    -0.18
+                } else {
+                    0.25 * g
+                };
                 (0.0, dz, rate)
             }
             78..=111 => {

@@ -85,7 +85,11 @@ pub struct ContactMaterial {
 impl Default for ContactMaterial {
     /// MuJoCo's defaults: friction (1, 0.005, 0.0001), solref (0.02, 1), condim 3.
     fn default() -> Self {
-        ContactMaterial { friction: [1.0, 0.005, 0.0001], solref: [0.02, 1.0], condim: 3 }
+        ContactMaterial {
+            friction: [1.0, 0.005, 0.0001],
+            solref: [0.02, 1.0],
+            condim: 3,
+        }
     }
 }
 
@@ -182,6 +186,10 @@ impl RobotDescription {
 
     /// Total mass of all links (kg).
     pub fn total_mass(&self) -> f64 {
-        self.links.iter().filter_map(|l| l.inertial.as_ref()).map(|i| i.mass).sum()
+        self.links
+            .iter()
+            .filter_map(|l| l.inertial.as_ref())
+            .map(|i| i.mass)
+            .sum()
     }
 }

@@ -20,7 +20,10 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 fn split(v: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    (v.fixed_rows::<3>(0).into_owned(), v.fixed_rows::<3>(3).into_owned())
+    (
+        v.fixed_rows::<3>(0).into_owned(),
+        v.fixed_rows::<3>(3).into_owned(),
+    )
 }
 
 fn join(a: Vector3<f64>, b: Vector3<f64>) -> Vector6<f64> {
@@ -91,7 +94,13 @@ impl RobotModel {
         let mut dof_joints = Vec::new();
         for link in &desc.links {
             let (parent, origin, kind, axis, dof) = match link.parent_joint {
-                None => (None, Isometry3::identity(), JointKind::Fixed, Vector3::zeros(), None),
+                None => (
+                    None,
+                    Isometry3::identity(),
+                    JointKind::Fixed,
+                    Vector3::zeros(),
+                    None,
+                ),
                 Some(ji) => {
                     let j = &desc.joints[ji];
                     let dof = (j.kind != JointKind::Fixed).then(|| {
@@ -105,10 +114,28 @@ impl RobotModel {
                 Some(i) => (i.mass, i.com(), i.inertia_in_link()),
                 None => (0.0, Vector3::zeros(), Matrix3::zeros()),
             };
-            bodies.push(Body { parent, origin, kind, axis, dof, mass, com, inertia });
+            bodies.push(Body {
+                parent,
+                origin,
+                kind,
+                axis,
+                dof,
+                mass,
+                com,
+                inertia,
+            });
         }
-        let armature = dof_joints.iter().map(|&j| desc.joints[j].armature).collect();
-        RobotModel { desc, base, bodies, dof_joints, armature }
+        let armature = dof_joints
+            .iter()
+            .map(|&j| desc.joints[j].armature)
+            .collect();
+        RobotModel {
+            desc,
+            base,
+            bodies,
+            dof_joints,
+            armature,
+        }
     }
 
     /// The description the model was built from.
@@ -133,7 +160,9 @@ impl RobotModel {
 
     /// The dof driven by the named joint.
     pub fn dof_index(&self, joint: &str) -> Option<usize> {
-        self.dof_joints.iter().position(|&j| self.desc.joints[j].name == joint)
+        self.dof_joints
+            .iter()
+            .position(|&j| self.desc.joints[j].name == joint)
     }
 
     /// The link with this name.
@@ -153,7 +182,11 @@ impl RobotModel {
 
     /// Link poses for joint positions `q` (rad or m, dof order).
     pub fn kinematics(&self, q: &[f64]) -> Kinematics {
-        assert_eq!(q.len(), self.ndof(), "RobotModel::kinematics: wrong q length");
+        assert_eq!(
+            q.len(),
+            self.ndof(),
+            "RobotModel::kinematics: wrong q length"
+        );
         let n = self.bodies.len();
         let mut poses = Vec::with_capacity(n);
         let mut subspace = vec![Vector6::zeros(); self.ndof()];
@@ -218,10 +251,12 @@ impl RobotModel {
         let ic = r.matrix() * b.inertia * r.matrix().transpose();
         let cx = skew(&c.coords);
         let mut m = Matrix6::zeros();
-        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&(ic - b.mass * cx * cx));
+        m.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(ic - b.mass * cx * cx));
         m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(b.mass * cx));
         m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-b.mass * cx));
-        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * b.mass));
+        m.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * b.mass));
         m
     }
 
@@ -229,7 +264,8 @@ impl RobotModel {
     /// diagonal (kg m², MuJoCo `mj_fullM`). Composite-rigid-body algorithm.
     pub fn mass_matrix(&self, kin: &Kinematics) -> DMatrix<f64> {
         let n = self.bodies.len();
-        let mut composite: Vec<Matrix6<f64>> = (0..n).map(|i| self.spatial_inertia(kin, i)).collect();
+        let mut composite: Vec<Matrix6<f64>> =
+            (0..n).map(|i| self.spatial_inertia(kin, i)).collect();
         for i in (1..n).rev() {
             if let Some(p) = self.bodies[i].parent {
                 let ci = composite[i];
@@ -239,7 +275,9 @@ impl RobotModel {
         let nd = self.ndof();
         let mut m = DMatrix::zeros(nd, nd);
         for i in 0..n {
-            let Some(dj) = self.bodies[i].dof else { continue };
+            let Some(dj) = self.bodies[i].dof else {
+                continue;
+            };
             let f = composite[i] * kin.subspace[dj];
             let mut l = Some(i);
             while let Some(k) = l {

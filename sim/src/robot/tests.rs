@@ -21,7 +21,11 @@ fn random_q(m: &RobotModel, seed: u64) -> Vec<f64> {
 fn panda_has_nine_dofs_in_order() {
     let m = model();
     assert_eq!(m.ndof(), 9);
-    for (d, name) in scene::ARM_JOINTS.iter().chain(scene::FINGER_JOINTS.iter()).enumerate() {
+    for (d, name) in scene::ARM_JOINTS
+        .iter()
+        .chain(scene::FINGER_JOINTS.iter())
+        .enumerate()
+    {
         assert_eq!(m.dof_index(name), Some(d), "{name}");
     }
 }
@@ -32,12 +36,20 @@ fn grip_site_at_reset_matches_robosuite() {
     // right_hand quaternion (wxyz) 0.00002 0.99798 0.00025 0.06358 (reference notes, §5).
     let m = model();
     let kin = m.kinematics(&scene::reset_qpos());
-    let site = kin.pose(m.link_index("grip_site").unwrap()).translation.vector;
-    assert!((site - Vector3::new(-0.10277, 0.0, 1.01104)).norm() < 2e-5, "{site}");
+    let site = kin
+        .pose(m.link_index("grip_site").unwrap())
+        .translation
+        .vector;
+    assert!(
+        (site - Vector3::new(-0.10277, 0.0, 1.01104)).norm() < 2e-5,
+        "{site}"
+    );
     let hand = kin.pose(m.link_index("panda_hand").unwrap()).rotation;
     let q = hand.quaternion();
     let expect = nalgebra::Quaternion::new(0.00002, 0.99798, 0.00025, 0.06358);
-    let d = (q.coords - expect.coords).norm().min((q.coords + expect.coords).norm());
+    let d = (q.coords - expect.coords)
+        .norm()
+        .min((q.coords + expect.coords).norm());
     assert!(d < 2e-5, "{q:?}");
 }
 
@@ -57,11 +69,16 @@ fn jacobian_matches_finite_differences() {
             let mut qm = q.clone();
             qm[d] -= h;
             let (kp, km) = (m.kinematics(&qp), m.kinematics(&qm));
-            let dp = (kp.pose(site).translation.vector - km.pose(site).translation.vector) / (2.0 * h);
-            let dr = (kp.pose(site).rotation * km.pose(site).rotation.inverse()).scaled_axis() / (2.0 * h);
+            let dp =
+                (kp.pose(site).translation.vector - km.pose(site).translation.vector) / (2.0 * h);
+            let dr = (kp.pose(site).rotation * km.pose(site).rotation.inverse()).scaled_axis()
+                / (2.0 * h);
             for r in 0..3 {
                 assert!((j[(r, d)] - dp[r]).abs() < 1e-7, "lin seed {seed} dof {d}");
-                assert!((j[(r + 3, d)] - dr[r]).abs() < 1e-7, "ang seed {seed} dof {d}");
+                assert!(
+                    (j[(r + 3, d)] - dr[r]).abs() < 1e-7,
+                    "ang seed {seed} dof {d}"
+                );
             }
         }
     }
@@ -91,7 +108,10 @@ fn gravity_is_the_gradient_of_potential_energy() {
     let m = model();
     let g = Vector3::new(0.0, 0.0, -9.81);
     let pe = |q: &[f64]| -> f64 {
-        m.link_coms(&m.kinematics(q)).iter().map(|(mass, c)| mass * 9.81 * c.z).sum()
+        m.link_coms(&m.kinematics(q))
+            .iter()
+            .map(|(mass, c)| mass * 9.81 * c.z)
+            .sum()
     };
     for seed in 20..24 {
         let q = random_q(&m, seed);
@@ -103,7 +123,11 @@ fn gravity_is_the_gradient_of_potential_energy() {
             let mut qm = q.clone();
             qm[d] -= h;
             let grad = (pe(&qp) - pe(&qm)) / (2.0 * h);
-            assert!((bias[d] - grad).abs() < 1e-6 * (1.0 + grad.abs()), "dof {d}: {} vs {grad}", bias[d]);
+            assert!(
+                (bias[d] - grad).abs() < 1e-6 * (1.0 + grad.abs()),
+                "dof {d}: {} vs {grad}",
+                bias[d]
+            );
         }
     }
 }
@@ -130,7 +154,10 @@ fn coriolis_matches_the_christoffel_form() {
             })
             .collect();
         let v = DVector::from_column_slice(&qd);
-        let mdot = dm.iter().zip(&qd).fold(DMatrix::zeros(9, 9), |acc, (d, w)| acc + d * *w);
+        let mdot = dm
+            .iter()
+            .zip(&qd)
+            .fold(DMatrix::zeros(9, 9), |acc, (d, w)| acc + d * *w);
         let mut expect = &mdot * &v;
         for i in 0..9 {
             expect[i] -= 0.5 * v.dot(&(&dm[i] * &v));
