@@ -3,8 +3,13 @@ use clap::{Parser, Subcommand};
 
 mod bench;
 mod demo;
+mod params_cmd;
 mod protocol_cmd;
 mod sim_cmd;
+mod train_actor;
+mod train_cmd;
+mod train_reactive;
+mod train_wm;
 
 #[derive(Parser)]
 #[command(
@@ -29,6 +34,10 @@ enum Command {
     Episode(protocol_cmd::EpisodeArgs),
     /// Record the collection episodes (script / force feedback) as MCAP files.
     Collect(protocol_cmd::CollectArgs),
+    /// Train the study's learners (world models, reactive BC + IQL, imagined actors).
+    Train(train_cmd::TrainArgs),
+    /// Parameter counts of every network.
+    Params(params_cmd::ParamsArgs),
     /// Benchmarks that print JSON objects of rates and ratios.
     Bench(bench::BenchArgs),
 }
@@ -41,6 +50,8 @@ fn main() -> anyhow::Result<()> {
         Command::Eval(args) => protocol_cmd::eval(args),
         Command::Episode(args) => protocol_cmd::episode(args),
         Command::Collect(args) => protocol_cmd::collect_cmd(args),
+        Command::Train(args) => train_cmd::run(args),
+        Command::Params(args) => params_cmd::run(args),
         Command::Bench(args) => bench::run(args),
     }
 }
