@@ -6,6 +6,6 @@ pub mod nets;
 
 /// Parameter counts of every network the project defines, by name (see `vtlift params`).
 pub fn param_counts() -> Vec<(&'static str, usize)> {
-    let (_, wm) = nets::world_model::WorldModel::new(0, false);
+    let (_, wm) = nets::WorldModel::new(0, false);
     vec![("world_model", wm.num_params())]
 }
