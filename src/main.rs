@@ -3,6 +3,7 @@ use clap::{Parser, Subcommand};
 
 mod bench;
 mod demo;
+mod diff_cmd;
 mod params_cmd;
 mod protocol_cmd;
 mod sim_cmd;
@@ -34,6 +35,8 @@ enum Command {
     Episode(protocol_cmd::EpisodeArgs),
     /// Record the collection episodes (script / force feedback) as MCAP files.
     Collect(protocol_cmd::CollectArgs),
+    /// The same episodes on rapier and MuJoCo, compared (needs `--features mujoco`).
+    Diff(diff_cmd::DiffArgs),
     /// Train the study's learners (world models, reactive BC + IQL, imagined actors).
     Train(train_cmd::TrainArgs),
     /// Parameter counts of every network.
@@ -50,6 +53,7 @@ fn main() -> anyhow::Result<()> {
         Command::Eval(args) => protocol_cmd::eval(args),
         Command::Episode(args) => protocol_cmd::episode(args),
         Command::Collect(args) => protocol_cmd::collect_cmd(args),
+        Command::Diff(args) => diff_cmd::run(args),
         Command::Train(args) => train_cmd::run(args),
         Command::Params(args) => params_cmd::run(args),
         Command::Bench(args) => bench::run(args),

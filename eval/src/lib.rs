@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 pub mod collect;
 pub mod conditions;
+pub mod diff;
 pub mod frames;
 pub mod methods;
 pub mod report;

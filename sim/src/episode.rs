@@ -85,6 +85,8 @@ pub struct RunOptions<'a> {
     pub tactile_filter: Option<&'a mut dyn TactileFilter>,
     /// Table group name (defaults to the method name).
     pub group: Option<String>,
+    /// With `trajectory`, skip the camera (substep forces and numeric observations only).
+    pub no_images: bool,
 }
 
 /// An executed episode.
@@ -145,7 +147,7 @@ pub fn run_episode(
     mut opts: RunOptions<'_>,
 ) -> Result<Episode> {
     let name = policy.name();
-    env.set_render(policy.needs_rgb() || opts.trajectory);
+    env.set_render(policy.needs_rgb() || (opts.trajectory && !opts.no_images));
     policy.reset();
     let mut obs = vec![env.reset(condition)?];
     let mut actions = Vec::with_capacity(HORIZON);
