@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod data;
 pub mod nets;
 
 /// Parameter counts of every network the project defines, by name (see `vtlift params`).
