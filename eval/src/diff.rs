@@ -119,29 +119,31 @@ fn force_errors(a: &Trajectory, b: &Trajectory, substep: &mut Vec<f64>, hold: &m
     }
 }
 
-/// A force-trace figure (finger-1 normal per substep, both engines) for one pair.
+/// A force-trace figure (both fingers' normal force per substep, both engines) for one pair.
 pub fn trace_svg(a: &Trajectory, b: &Trajectory) -> String {
-    let pts = |t: &Trajectory| -> Vec<(f64, f64)> {
+    let pts = |t: &Trajectory, k: usize| -> Vec<(f64, f64)> {
         t.substeps
             .iter()
             .enumerate()
             .flat_map(|(i, s)| {
                 s.iter()
                     .enumerate()
-                    .map(move |(j, f)| ((i as f64 * 25.0 + j as f64 + 1.0) * 0.002, f.tactile[0]))
+                    .map(move |(j, f)| ((i as f64 * 25.0 + j as f64 + 1.0) * 0.002, f.tactile[k]))
             })
             .collect()
     };
     let mut p = LinePlot::new(
         format!(
-            "{} on {}: finger 1 normal force per 2 ms substep",
+            "{} on {}: finger normal forces per 2 ms substep",
             a.method, a.condition.episode_id
         ),
         "time (s)",
         "normal force (N)",
     );
-    p.series.push(XySeries::new("rapier", pts(a)));
-    p.series.push(XySeries::new("MuJoCo 3.3.7", pts(b)));
+    p.series.push(XySeries::new("rapier finger 1", pts(a, 0)));
+    p.series.push(XySeries::new("MuJoCo finger 1", pts(b, 0)));
+    p.series.push(XySeries::new("rapier finger 2", pts(a, 3)));
+    p.series.push(XySeries::new("MuJoCo finger 2", pts(b, 3)));
     p.h_markers.push(Marker::new(8.0, "8 N budget"));
     for (t, name) in [(2.2, "takeover"), (6.75, "lowering")] {
         p.v_markers.push(Marker::new(t, name));
