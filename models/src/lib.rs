@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod data;
 pub mod nets;
+pub mod world_model;
 
 /// Parameter counts of every network the project defines, by name (see `vtlift params`).
 pub fn param_counts() -> Vec<(&'static str, usize)> {

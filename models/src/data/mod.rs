@@ -131,4 +131,4 @@ pub enum DataError {
 pub type Result<T> = std::result::Result<T, DataError>;
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
