@@ -1,9 +1,104 @@
-//! `vtlift train reactive` (not built yet).
+//! `vtlift train reactive`: reactive BC then IQL for one modality and seed.
+//!
+//! Writes `OUT/bc-<m>-s<seed>/` and `OUT/iql-<m>-s<seed>/` (actor and critics as
+//! safetensors, `reactive.json` sidecars); `OUT` is the models directory that `vtlift eval`
+//! reads the methods `bc-<m>-s<seed>` and `iql-<m>-s<seed>` from.
+use std::path::PathBuf;
+
+use anyhow::Context;
 use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use vtlift_models::reactive::{self, Modality, ReactiveConfig, ReactiveData};
 
 #[derive(Args)]
-pub struct ReactiveArgs {}
+pub struct ReactiveArgs {
+    /// Input modality: v (vision only, tactile zeroed) or vt (visuotactile).
+    #[arg(long)]
+    pub modality: String,
+    /// Seed of initialisation and batch sampling.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Directory of collection recordings (`<episode_id>.mcap`; train and val splits used).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Models directory; the run writes `bc-<m>-s<seed>/` and `iql-<m>-s<seed>/` in it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// smoke: a seconds-long run; study: 2,000 BC + 10,000 IQL updates at batch 256.
+    #[arg(long, default_value = "study")]
+    pub preset: String,
+    /// Worker threads (0: all cores). Results are deterministic for a seed and thread count.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// No progress bar (log lines still go to stderr).
+    #[arg(long)]
+    pub quiet: bool,
+}
 
-pub fn run(_a: ReactiveArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`vtlift train reactive` is not implemented yet")
+pub fn run(a: ReactiveArgs) -> anyhow::Result<()> {
+    let modality = Modality::parse(&a.modality)
+        .with_context(|| format!("unknown modality `{}` (v, vt)", a.modality))?;
+    let cfg = ReactiveConfig::preset(&a.preset)?;
+    let t0 = std::time::Instant::now();
+    let data = ReactiveData::load(&a.data)?;
+    let (tr, va) = data.episode_counts();
+    eprintln!(
+        "data {}: {tr} train / {va} val episodes, {} / {} transitions, hash {}, loaded in {:.1} s",
+        a.data.display(),
+        data.train.len(),
+        data.val.len(),
+        data.data_hash,
+        t0.elapsed().as_secs_f64()
+    );
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(cfg.bc_updates as u64)
+    };
+    let style = |phase: &str| {
+        ProgressStyle::with_template(&format!(
+            "{phase} [{{bar:30}}] {{pos}}/{{len}} updates, {{elapsed}} elapsed, ETA {{eta}} {{msg}}"
+        ))
+        .expect("valid template")
+        .progress_chars("=> ")
+    };
+    bar.set_style(style("bc "));
+    let mut phase = "bc";
+    let mut on_progress = |p: &reactive::Progress| {
+        if p.phase != phase {
+            phase = p.phase;
+            bar.set_style(style(p.phase));
+            bar.set_length(p.total as u64);
+            bar.reset();
+        }
+        bar.set_position(p.step as u64);
+        if let Some(line) = &p.log {
+            bar.println(line);
+            if a.quiet {
+                eprintln!("{line}");
+            }
+        }
+    };
+    let s = reactive::train_reactive(
+        &data,
+        modality,
+        a.seed,
+        &cfg,
+        &a.out,
+        a.threads,
+        &mut on_progress,
+    )?;
+    bar.finish_and_clear();
+    eprintln!(
+        "BC best val mse {:.5} at update {} ({:.1} s) -> {}",
+        s.bc_best_val_mse,
+        s.bc_best_step,
+        s.wall_s.0,
+        s.bc_dir.display()
+    );
+    eprintln!("IQL {:.1} s -> {}", s.wall_s.1, s.iql_dir.display());
+    if let Some(last) = s.iql_last {
+        eprintln!("IQL last window: {last}");
+    }
+    Ok(())
 }

@@ -4,10 +4,23 @@
 pub mod bench;
 pub mod data;
 pub mod nets;
+pub mod reactive;
 pub mod world_model;
 
 /// Parameter counts of every network the project defines, by name (see `vtlift params`).
 pub fn param_counts() -> Vec<(&'static str, usize)> {
     let (_, wm) = nets::WorldModel::new(0, false);
-    vec![("world_model", wm.num_params())]
+    let (_, actor) = nets::ReactiveActor::new(0, false);
+    let (_, twin_q) = nets::TwinQ::new(0, false);
+    let (_, value) = nets::ValueNet::new(0, false);
+    let (a, q, v) = (actor.num_params(), twin_q.num_params(), value.num_params());
+    vec![
+        ("world_model", wm.num_params()),
+        ("reactive_actor", a),
+        ("reactive_twin_q", q),
+        ("reactive_value", v),
+        ("iql_trainable", a + q + v),
+        // The target critic is a frozen copy of the twin-Q, encoder included.
+        ("target_critic", twin_q.clone().num_params()),
+    ]
 }
