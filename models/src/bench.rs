@@ -466,6 +466,9 @@ fn foreign_share(a: (f64, f64), b: (f64, f64), wall: f64, ncpu: f64) -> f64 {
 /// Waits (up to two minutes) until other processes use at most `MAX_FOREIGN` of the CPUs
 /// over half a second, like the torch script's `wait_for_quiet`.
 fn wait_for_quiet(ncpu: f64) {
+    if std::env::var_os("VTLIFT_BENCH_NO_WAIT").is_some() {
+        return;
+    }
     let deadline = Instant::now() + std::time::Duration::from_secs(120);
     loop {
         let (Some(a), t) = (cpu_snapshot(), Instant::now()) else {
@@ -539,14 +542,56 @@ fn run(steps: usize, threads: usize) -> BenchResult<Value> {
         Par::Seq
     };
     let mut rng = Rng::for_purpose(0, "bench/data");
+    // Profiling aids: VTLIFT_BENCH_ONLY=wm,enc,iql runs a subset (skipped parts report NaN);
+    // VTLIFT_BENCH_NO_WAIT=1 skips waiting for a quiet machine.
+    let only = std::env::var("VTLIFT_BENCH_ONLY").unwrap_or_else(|_| "wm,enc,iql".into());
+    let want = |k: &str| only.split(',').any(|p| p.trim() == k);
+    let skipped = || json!({"skipped": true});
+    let wm_rep = if want("wm") {
+        let wm_batch = WmBatch::new(WM_BATCH, &mut rng)?;
+        let mut wm = WmTrainer::new(par);
+        let (best, med, log) = time_it(steps, || wm.step(&wm_batch).map(|_| ()))?;
+        report(wm_flops(WM_BATCH), best, med, log, 1)
+    } else {
+        skipped()
+    };
+    let (enc_rep, rx_rep) = if want("enc") {
+        encoder_reports(steps, par, &mut rng)?
+    } else {
+        (skipped(), skipped())
+    };
+    let iql_rep = if want("iql") {
+        let iql_batch = IqlBatch {
+            obs: Obs::new(IQL_BATCH, &mut rng)?,
+            next_obs: Obs::new(IQL_BATCH, &mut rng)?,
+            action: Tensor::from_fn(&[IQL_BATCH, POLICY_ACT], |_| rng.next_f32() * 2.0 - 1.0),
+            reward: randn(&[IQL_BATCH], &mut rng),
+            bootstrap: Tensor::ones(&[IQL_BATCH]),
+        };
+        let mut iql = IqlTrainer::new(par);
+        let (best, med, log) = time_it(steps.div_ceil(2), || iql.step(&iql_batch).map(|_| ()))?;
+        report(iql_flops(IQL_BATCH), best, med, log, 1)
+    } else {
+        skipped()
+    };
+    let val = |r: &Value, k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+    Ok(json!({
+        "wm_train_steps_per_s": val(&wm_rep, "per_s_median"),
+        "encoder_images_per_s": val(&enc_rep, "per_s_median"),
+        "iql_updates_per_s": val(&iql_rep, "per_s_median"),
+        "gflops": val(&wm_rep, "gflops_per_s_median"),
+        "threads": threads,
+        "simd": format!("{:?}", vtlift_learning::kernels::simd::level()),
+        "wm_train": wm_rep,
+        "encoder_fwd": {"wm_encoder": enc_rep, "reactive_encoder": rx_rep},
+        "iql_update": iql_rep,
+        "batch": {"wm": WM_BATCH, "horizon": HORIZON, "encoder": ENC_BATCH, "iql": IQL_BATCH},
+    }))
+}
 
-    let wm_batch = WmBatch::new(WM_BATCH, &mut rng)?;
-    let mut wm = WmTrainer::new(par);
-    let (best, med, log) = time_it(steps, || wm.step(&wm_batch).map(|_| ()))?;
-    let wm_rep = report(wm_flops(WM_BATCH), best, med, log, 1);
-    drop((wm, wm_batch));
-
-    let enc_obs = Obs::new(ENC_BATCH, &mut rng)?;
+/// Encoder forward timings (world-model encoder, reactive encoder), no grad, batch 256.
+fn encoder_reports(steps: usize, par: Par, rng: &mut Rng) -> BenchResult<(Value, Value)> {
+    let enc_obs = Obs::new(ENC_BATCH, rng)?;
     let (wm_model, wm_ps) = WorldModel::new(0, false);
     let (best, med, log) = time_it(steps, || {
         let g = Graph::no_grad(par);
@@ -571,32 +616,7 @@ fn run(steps: usize, threads: usize) -> BenchResult<Value> {
             .map_err(err)
     })?;
     let rx_rep = report(encoder_flops(ENC_BATCH, false), best, med, log, ENC_BATCH);
-    drop(enc_obs);
-
-    let iql_batch = IqlBatch {
-        obs: Obs::new(IQL_BATCH, &mut rng)?,
-        next_obs: Obs::new(IQL_BATCH, &mut rng)?,
-        action: Tensor::from_fn(&[IQL_BATCH, POLICY_ACT], |_| rng.next_f32() * 2.0 - 1.0),
-        reward: randn(&[IQL_BATCH], &mut rng),
-        bootstrap: Tensor::ones(&[IQL_BATCH]),
-    };
-    let mut iql = IqlTrainer::new(par);
-    let (best, med, log) = time_it(steps.div_ceil(2), || iql.step(&iql_batch).map(|_| ()))?;
-    let iql_rep = report(iql_flops(IQL_BATCH), best, med, log, 1);
-
-    let val = |r: &Value, k: &str| r[k].as_f64().unwrap_or(f64::NAN);
-    Ok(json!({
-        "wm_train_steps_per_s": val(&wm_rep, "per_s_median"),
-        "encoder_images_per_s": val(&enc_rep, "per_s_median"),
-        "iql_updates_per_s": val(&iql_rep, "per_s_median"),
-        "gflops": val(&wm_rep, "gflops_per_s_median"),
-        "threads": threads,
-        "simd": format!("{:?}", vtlift_learning::kernels::simd::level()),
-        "wm_train": wm_rep,
-        "encoder_fwd": {"wm_encoder": enc_rep, "reactive_encoder": rx_rep},
-        "iql_update": iql_rep,
-        "batch": {"wm": WM_BATCH, "horizon": HORIZON, "encoder": ENC_BATCH, "iql": IQL_BATCH},
-    }))
+    Ok((enc_rep, rx_rep))
 }
 
 /// Runs the learning benchmark and returns its JSON report. `steps` timed calls per repeat

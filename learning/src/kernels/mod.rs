@@ -4,4 +4,5 @@
 pub mod conv;
 pub mod gemm;
 pub mod math;
+pub mod rows;
 pub mod simd;

@@ -17,8 +17,27 @@ pub enum Level {
     Avx512,
 }
 
-/// The level of this CPU (detected once by the standard library and cached).
+static LEVEL: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+/// The level of this CPU (detected once, then cached).
 pub fn level() -> Level {
+    match LEVEL.load(std::sync::atomic::Ordering::Relaxed) {
+        1 => return Level::Baseline,
+        2 => return Level::Avx2,
+        3 => return Level::Avx512,
+        _ => {}
+    }
+    let l = detect();
+    let code = match l {
+        Level::Baseline => 1,
+        Level::Avx2 => 2,
+        Level::Avx512 => 3,
+    };
+    LEVEL.store(code, std::sync::atomic::Ordering::Relaxed);
+    l
+}
+
+fn detect() -> Level {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f")

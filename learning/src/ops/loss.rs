@@ -52,19 +52,40 @@ fn grads(kind: Kind, p: f32, t: f32) -> (f32, f32) {
 
 struct Pointwise(Kind);
 
+/// `out[i] = g[i]·f(p[i], t[i])`, monomorphised per loss so the loop has no branch on the
+/// kind.
+fn grad_loop(g: &[f32], p: &[f32], t: &[f32], f: impl Fn(f32, f32) -> f32) -> Vec<f32> {
+    g.iter()
+        .zip(p.iter().zip(t))
+        .map(|(&g, (&p, &t))| g * f(p, t))
+        .collect()
+}
+
 impl Op for Pointwise {
     fn backward(&self, ctx: BackwardCtx<'_>) -> Vec<Option<Tensor>> {
         let (p, t, g) = (ctx.inputs[0], ctx.inputs[1], ctx.grad.data());
-        let mut gp = vec![0.0; p.numel()];
-        let mut gt = vec![0.0; p.numel()];
-        for i in 0..p.numel() {
-            let (a, b) = grads(self.0, p.data()[i], t.data()[i]);
-            gp[i] = g[i] * a;
-            gt[i] = g[i] * b;
-        }
+        let (pd, td) = (p.data(), t.data());
+        let kind = self.0;
+        let side = |which: usize| -> Vec<f32> {
+            match kind {
+                Kind::Squared if which == 0 => grad_loop(g, pd, td, |p, t| 2.0 * (p - t)),
+                Kind::Squared => grad_loop(g, pd, td, |p, t| -2.0 * (p - t)),
+                Kind::BceLogits if which == 0 => {
+                    grad_loop(g, pd, td, |p, t| 1.0 / (1.0 + (-p).exp()) - t)
+                }
+                _ => grad_loop(g, pd, td, |p, t| {
+                    let (a, b) = grads(kind, p, t);
+                    if which == 0 {
+                        a
+                    } else {
+                        b
+                    }
+                }),
+            }
+        };
         vec![
-            ctx.needs[0].then(|| Tensor::from_parts(p.shape().to_vec(), gp)),
-            ctx.needs[1].then(|| Tensor::from_parts(p.shape().to_vec(), gt)),
+            ctx.needs[0].then(|| Tensor::from_parts(p.shape().to_vec(), side(0))),
+            ctx.needs[1].then(|| Tensor::from_parts(p.shape().to_vec(), side(1))),
         ]
     }
 }
@@ -96,12 +117,20 @@ fn pointwise<'g>(kind: Kind, p: Var<'g>, t: Var<'g>) -> Var<'g> {
         pv.shape(),
         tv.shape()
     );
-    let data = pv
-        .data()
-        .iter()
-        .zip(tv.data())
-        .map(|(&a, &b)| value(kind, a, b))
-        .collect();
+    let data = match kind {
+        Kind::Squared => pv
+            .data()
+            .iter()
+            .zip(tv.data())
+            .map(|(&a, &b)| (a - b) * (a - b))
+            .collect(),
+        _ => pv
+            .data()
+            .iter()
+            .zip(tv.data())
+            .map(|(&a, &b)| value(kind, a, b))
+            .collect(),
+    };
     p.g.push_op(
         Tensor::from_parts(pv.shape().to_vec(), data),
         &[p, t],

@@ -1,50 +1,8 @@
 //! Normalisations over the last dimension: LayerNorm and (grouped) softmax.
 
 use crate::graph::{BackwardCtx, Op, Var};
-use crate::kernels::math;
+use crate::kernels::rows;
 use crate::tensor::Tensor;
-
-/// Sum with 16 independent partial sums (vectorises; fixed order, so deterministic).
-#[inline]
-pub(crate) fn sum16(x: &[f32]) -> f32 {
-    let mut acc = [0.0f32; 16];
-    let mut chunks = x.chunks_exact(16);
-    for c in &mut chunks {
-        for i in 0..16 {
-            acc[i] += c[i];
-        }
-    }
-    let mut s = 0.0;
-    for v in chunks.remainder() {
-        s += v;
-    }
-    let mut t = [0.0f32; 8];
-    for i in 0..8 {
-        t[i] = acc[i] + acc[i + 8];
-    }
-    (t[0] + t[4]) + (t[1] + t[5]) + ((t[2] + t[6]) + (t[3] + t[7])) + s
-}
-
-/// Row statistics (mean, 1/√(var + eps)) of a row.
-#[inline]
-fn moments(row: &[f32], eps: f32) -> (f32, f32) {
-    let n = row.len() as f32;
-    let mean = sum16(row) / n;
-    let mut sq = [0.0f32; 16];
-    let mut chunks = row.chunks_exact(16);
-    for c in &mut chunks {
-        for i in 0..16 {
-            let d = c[i] - mean;
-            sq[i] += d * d;
-        }
-    }
-    let mut var = sum16(&sq);
-    for v in chunks.remainder() {
-        let d = v - mean;
-        var += d * d;
-    }
-    (mean, 1.0 / (var / n + eps).sqrt())
-}
 
 struct LayerNorm {
     mean: Vec<f32>,
@@ -55,33 +13,27 @@ impl Op for LayerNorm {
     fn backward(&self, ctx: BackwardCtx<'_>) -> Vec<Option<Tensor>> {
         let (x, w) = (ctx.inputs[0], ctx.inputs[1]);
         let d = w.numel();
-        let g = ctx.grad.data();
-        let mut gx = ctx.needs[0].then(|| vec![0.0f32; x.numel()]);
+        let mut gx = if ctx.needs[0] {
+            vec![0.0f32; x.numel()]
+        } else {
+            Vec::new()
+        };
         let mut gw = vec![0.0f32; d];
         let mut gb = vec![0.0f32; d];
-        let mut xh = vec![0.0f32; d];
-        let mut gxh = vec![0.0f32; d];
-        let mut prod = vec![0.0f32; d];
-        for (r, (xr, gr)) in x.data().chunks_exact(d).zip(g.chunks_exact(d)).enumerate() {
-            let (mean, rstd) = (self.mean[r], self.rstd[r]);
-            for j in 0..d {
-                xh[j] = (xr[j] - mean) * rstd;
-                gxh[j] = gr[j] * w.data()[j];
-                gw[j] += gr[j] * xh[j];
-                gb[j] += gr[j];
-                prod[j] = gxh[j] * xh[j];
-            }
-            if let Some(gx) = gx.as_mut() {
-                let c1 = sum16(&gxh) / d as f32;
-                let c2 = sum16(&prod) / d as f32;
-                let out = &mut gx[r * d..(r + 1) * d];
-                for j in 0..d {
-                    out[j] = rstd * (gxh[j] - c1 - xh[j] * c2);
-                }
-            }
-        }
+        let mut tmp = vec![0.0f32; 3 * d];
+        rows::layer_norm_bwd(
+            x.data(),
+            w.data(),
+            ctx.grad.data(),
+            &self.mean,
+            &self.rstd,
+            &mut gx,
+            &mut gw,
+            &mut gb,
+            &mut tmp,
+        );
         vec![
-            gx.map(|v| Tensor::from_parts(x.shape().to_vec(), v)),
+            ctx.needs[0].then(|| Tensor::from_parts(x.shape().to_vec(), gx)),
             ctx.needs[1].then(|| Tensor::from_parts(vec![d], gw)),
             ctx.needs[2].then(|| Tensor::from_parts(vec![d], gb)),
         ]
@@ -96,16 +48,7 @@ impl Op for Softmax {
     fn backward(&self, ctx: BackwardCtx<'_>) -> Vec<Option<Tensor>> {
         let (y, g) = (ctx.output.data(), ctx.grad.data());
         let mut out = vec![0.0f32; y.len()];
-        for ((o, yr), gr) in out
-            .chunks_exact_mut(self.group)
-            .zip(y.chunks_exact(self.group))
-            .zip(g.chunks_exact(self.group))
-        {
-            let dot: f32 = yr.iter().zip(gr).map(|(a, b)| a * b).sum();
-            for j in 0..self.group {
-                o[j] = yr[j] * (gr[j] - dot);
-            }
-        }
+        rows::softmax_groups_bwd(y, g, self.group, &mut out);
         vec![Some(Tensor::from_parts(ctx.output.shape().to_vec(), out))]
     }
 }
@@ -129,19 +72,15 @@ impl<'g> Var<'g> {
         let mut out = vec![0.0f32; x.numel()];
         let mut mean = vec![0.0f32; rows];
         let mut rstd = vec![0.0f32; rows];
-        for (r, (xr, o)) in x
-            .data()
-            .chunks_exact(d)
-            .zip(out.chunks_exact_mut(d))
-            .enumerate()
-        {
-            let (m, s) = moments(xr, eps);
-            mean[r] = m;
-            rstd[r] = s;
-            for j in 0..d {
-                o[j] = (xr[j] - m) * s * w.data()[j] + b.data()[j];
-            }
-        }
+        rows::layer_norm_fwd(
+            x.data(),
+            w.data(),
+            b.data(),
+            eps,
+            &mut out,
+            &mut mean,
+            &mut rstd,
+        );
         let y = Tensor::from_parts(x.shape().to_vec(), out);
         self.g
             .push_op(y, &[self, weight, bias], || LayerNorm { mean, rstd })
@@ -157,20 +96,7 @@ impl<'g> Var<'g> {
             "softmax_groups: group {group} does not divide {last}"
         );
         let mut out = vec![0.0f32; x.numel()];
-        for (o, xr) in out
-            .chunks_exact_mut(group)
-            .zip(x.data().chunks_exact(group))
-        {
-            let m = xr.iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
-            let mut s = 0.0;
-            for j in 0..group {
-                o[j] = math::exp(xr[j] - m);
-                s += o[j];
-            }
-            for v in o.iter_mut() {
-                *v /= s;
-            }
-        }
+        rows::softmax_groups_fwd(x.data(), group, &mut out);
         self.g
             .push_op(Tensor::from_parts(x.shape().to_vec(), out), &[self], || {
                 Softmax { group }

@@ -128,25 +128,55 @@ impl Adam {
             let b2 = c.beta2;
             let b2w = (1.0 - c.beta2 as f64) as f32;
             let decay = (1.0 - c.lr as f64 * c.weight_decay as f64) as f32;
-            let pd = p.data_mut();
-            let gd = g.data();
-            for j in 0..pd.len() {
-                let mut gj = gd[j];
-                if c.weight_decay != 0.0 {
-                    if decoupled {
-                        pd[j] *= decay;
-                    } else {
-                        gj += c.weight_decay * pd[j];
-                    }
-                }
-                let m = st.m[j] + b1w * (gj - st.m[j]);
-                let v = b2 * st.v[j] + b2w * gj * gj;
-                st.m[j] = m;
-                st.v[j] = v;
-                let denom = v.sqrt() / bc2_sqrt + c.eps;
-                pd[j] -= step_size * (m / denom);
-            }
+            let k = AdamScalars {
+                l2: if decoupled { 0.0 } else { c.weight_decay },
+                decay: if decoupled && c.weight_decay != 0.0 {
+                    decay
+                } else {
+                    1.0
+                },
+                b1w,
+                b2,
+                b2w,
+                bc2_sqrt,
+                eps: c.eps,
+                step_size,
+            };
+            adam_update(p.data_mut(), g.data(), &mut st.m, &mut st.v, k);
         }
         Ok(())
+    }
+}
+
+/// Per-step scalars of one parameter's update.
+#[derive(Clone, Copy)]
+struct AdamScalars {
+    /// L2 coefficient added to the gradient (Adam), 0 for AdamW.
+    l2: f32,
+    /// Decoupled decay factor `1 − lr·λ` (AdamW), 1 for Adam.
+    decay: f32,
+    b1w: f32,
+    b2: f32,
+    b2w: f32,
+    bc2_sqrt: f32,
+    eps: f32,
+    step_size: f32,
+}
+
+crate::multiversion! {
+    /// The element-wise Adam/AdamW update (see the module documentation). Multiplying by a
+    /// decay of exactly 1 and adding an L2 term of exactly 0 leave values unchanged, so one
+    /// loop serves both variants.
+    fn adam_update(p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32], k: AdamScalars) {
+        for (((p, &g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+            let pd = *p * k.decay;
+            let gj = g + k.l2 * pd;
+            let mn = *m + k.b1w * (gj - *m);
+            let vn = k.b2 * *v + k.b2w * gj * gj;
+            *m = mn;
+            *v = vn;
+            let denom = vn.sqrt() / k.bc2_sqrt + k.eps;
+            *p = pd - k.step_size * (mn / denom);
+        }
     }
 }

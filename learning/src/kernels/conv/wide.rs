@@ -135,7 +135,7 @@ unsafe fn fwd_tile<const R: usize, const V: usize, const C: usize, const S: usiz
     // and that rows oy..oy+R, columns ox0..ox0+16V (masked to ow) of channels co..co+C of
     // `out` exist.
     unsafe {
-        let mut wt = w.add(co);
+        let mut wt = w;
         for ci in 0..g.c_in {
             for ky in 0..g.kh {
                 let base = xs.add(ci * plane + (oy * S + ky) * pitch + ox0);
@@ -155,7 +155,7 @@ unsafe fn fwd_tile<const R: usize, const V: usize, const C: usize, const S: usiz
                             }
                         }
                     }
-                    wt = wt.add(LANES);
+                    wt = wt.add(C);
                 }
             }
         }
@@ -229,7 +229,20 @@ pub(super) unsafe fn forward_image(
         let nvalid = LANES.min(g.c_out - cb * LANES);
         let mut bb = [0.0f32; LANES];
         bb[..nvalid].copy_from_slice(&bias[cb * LANES..cb * LANES + nvalid]);
-        let wb = wp[cb * k * LANES..(cb + 1) * k * LANES].as_ptr();
+        let wblk = &wp[cb * k * LANES..(cb + 1) * k * LANES];
+        // Weights regrouped per channel group, [group][k][C], so that a group's taps are
+        // contiguous (a third of the L1 footprint of the 16-wide layout for C = 6).
+        let mut groups: Vec<(usize, usize, Vec<f32>)> = Vec::new();
+        let mut co = 0;
+        while co < nvalid {
+            let c = channel_group(nvalid - co);
+            let mut wgv = vec![0.0f32; k * c];
+            for t in 0..k {
+                wgv[t * c..(t + 1) * c].copy_from_slice(&wblk[t * LANES + co..t * LANES + co + c]);
+            }
+            groups.push((co, c, wgv));
+            co += c;
+        }
         let ob = out[cb * LANES * g.pixels()..].as_mut_ptr();
         let mut ox0 = 0;
         while ox0 < ow {
@@ -238,9 +251,9 @@ pub(super) unsafe fn forward_image(
             let mut oy = 0;
             while oy < oh {
                 let r = rmax.min(oh - oy);
-                let mut co = 0;
-                while co < nvalid {
-                    let c = channel_group(nvalid - co);
+                for (co, c, wgv) in &groups {
+                    let (co, c) = (*co, *c);
+                    let wb = wgv.as_ptr();
                     let xp = xs.as_ptr();
                     // SAFETY: the tile lies inside the output; see `fwd_tile`.
                     unsafe {
@@ -250,7 +263,6 @@ pub(super) unsafe fn forward_image(
                             fwd_rv!(r, v, c, 1, xp, g, oy, ox0, co, wb, &bb, relu, ob);
                         }
                     }
-                    co += c;
                 }
                 oy += r;
             }

@@ -18,7 +18,7 @@ use crate::kernels::conv::{self as k, ConvGeom, LANES};
 use crate::tensor::{ImageBatch, Tensor};
 
 mod source;
-use source::{Scratch, Source};
+use source::{ByteMap, Scratch, Source};
 
 /// Images per block of the weight-gradient sum (fixed, for thread-count independence).
 const GRAD_BLOCK: usize = 4;
@@ -352,8 +352,7 @@ impl Graph {
         }
         let source = Source::Pixels {
             images: images.clone(),
-            divisor: pixels.divisor,
-            offset: pixels.offset,
+            map: ByteMap::new(pixels.divisor, pixels.offset),
             shift: pixels.shift.clone(),
         };
         conv(self, source, None, shape, weight, bias, stride, relu)

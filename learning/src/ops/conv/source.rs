@@ -13,8 +13,7 @@ pub(super) enum Source {
     /// u8 NCHW images mapped by `byte / divisor + offset`, optionally shifted.
     Pixels {
         images: ImageBatch,
-        divisor: f32,
-        offset: f32,
+        map: ByteMap,
         shift: Option<ImageShift>,
     },
 }
@@ -30,12 +29,52 @@ pub(super) struct Scratch {
     pub row: Vec<f32>,
 }
 
+/// How bytes become floats: `byte / divisor + offset`, computed either by an f32
+/// division or, when that gives the same bits for all 256 bytes (true for 255), by a
+/// multiplication with the f64 reciprocal rounded to f32 (several times faster than
+/// vector division).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ByteMap {
+    divisor: f32,
+    offset: f32,
+    recip: Option<f64>,
+}
+
+impl ByteMap {
+    pub(super) fn new(divisor: f32, offset: f32) -> Self {
+        let r = 1.0 / divisor as f64;
+        let exact = (0..256u32)
+            .all(|b| ((b as f64 * r) as f32).to_bits() == (b as f32 / divisor).to_bits());
+        Self {
+            divisor,
+            offset,
+            recip: exact.then_some(r),
+        }
+    }
+}
+
 crate::multiversion! {
-    /// `dst[i] = src[i] / divisor + offset`.
-    fn convert_bytes(src: &[u8], dst: &mut [f32], divisor: f32, offset: f32) {
+    /// `dst[i] = src[i] / divisor + offset` (f32 division).
+    fn convert_div(src: &[u8], dst: &mut [f32], divisor: f32, offset: f32) {
         for (d, &b) in dst.iter_mut().zip(src) {
             *d = b as f32 / divisor + offset;
         }
+    }
+}
+
+crate::multiversion! {
+    /// `dst[i] = f32(src[i] · recip) + offset` (the f64 product rounded once).
+    fn convert_recip(src: &[u8], dst: &mut [f32], recip: f64, offset: f32) {
+        for (d, &b) in dst.iter_mut().zip(src) {
+            *d = (b as f64 * recip) as f32 + offset;
+        }
+    }
+}
+
+fn convert_bytes(src: &[u8], dst: &mut [f32], map: ByteMap) {
+    match map.recip {
+        Some(r) => convert_recip(src, dst, r, map.offset),
+        None => convert_div(src, dst, map.divisor, map.offset),
     }
 }
 
@@ -48,13 +87,12 @@ fn convert_row(
     c: usize,
     y: usize,
     shift: Option<([usize; 2], usize)>,
-    div: f32,
-    off: f32,
+    map: ByteMap,
     dst: &mut [f32],
 ) {
     let (h, w) = (g.h, g.w);
     let Some(([dx, dy], pad)) = shift else {
-        convert_bytes(&src[(c * h + y) * w..(c * h + y + 1) * w], dst, div, off);
+        convert_bytes(&src[(c * h + y) * w..(c * h + y + 1) * w], dst, map);
         return;
     };
     let p = pad as isize;
@@ -63,10 +101,12 @@ fn convert_row(
     let sh = dx as isize - p;
     let lo = (-sh).clamp(0, w as isize) as usize;
     let hi = (w as isize - sh).clamp(lo as isize, w as isize) as usize;
-    dst[..lo].fill(srow[0] as f32 / div + off);
+    let mut edge = [0.0f32; 2];
+    convert_bytes(&[srow[0], srow[w - 1]], &mut edge, map);
+    dst[..lo].fill(edge[0]);
     let s0 = (lo as isize + sh) as usize;
-    convert_bytes(&srow[s0..s0 + (hi - lo)], &mut dst[lo..hi], div, off);
-    dst[hi..].fill(srow[w - 1] as f32 / div + off);
+    convert_bytes(&srow[s0..s0 + (hi - lo)], &mut dst[lo..hi], map);
+    dst[hi..].fill(edge[1]);
 }
 
 impl Source {
@@ -80,19 +120,14 @@ impl Source {
         let len = g.in_len();
         match self {
             Source::F32(t) => &t.data()[n * len..(n + 1) * len],
-            Source::Pixels {
-                images,
-                divisor,
-                offset,
-                shift,
-            } => {
+            Source::Pixels { images, map, shift } => {
                 scratch.resize(len, 0.0);
                 let src = &images.data()[n * len..(n + 1) * len];
                 let sh = shift.as_ref().map(|s| (s.shifts[n], s.pad));
                 for c in 0..g.c_in {
                     for y in 0..g.h {
                         let dst = &mut scratch[(c * g.h + y) * g.w..(c * g.h + y + 1) * g.w];
-                        convert_row(src, g, c, y, sh, *divisor, *offset, dst);
+                        convert_row(src, g, c, y, sh, *map, dst);
                     }
                 }
                 scratch
@@ -113,12 +148,7 @@ impl Source {
             Source::F32(t) => {
                 k::split_image(g, &t.data()[n * len..(n + 1) * len], &mut scratch.split)
             }
-            Source::Pixels {
-                images,
-                divisor,
-                offset,
-                shift,
-            } => {
+            Source::Pixels { images, map, shift } => {
                 let src = &images.data()[n * len..(n + 1) * len];
                 let sh = shift.as_ref().map(|s| (s.shifts[n], s.pad));
                 let pitch = g.stride * g.w.div_ceil(g.stride);
@@ -126,7 +156,7 @@ impl Source {
                 scratch.row.resize(g.w, 0.0);
                 for c in 0..g.c_in {
                     for y in 0..g.h {
-                        convert_row(src, g, c, y, sh, *divisor, *offset, &mut scratch.row);
+                        convert_row(src, g, c, y, sh, *map, &mut scratch.row);
                         let r = c * g.h + y;
                         k::split_row(
                             g,
@@ -140,5 +170,29 @@ impl Source {
             }
         }
         &scratch.split
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reciprocal_path_is_exact_and_used_for_255() {
+        let m = ByteMap::new(255.0, -0.5);
+        assert!(m.recip.is_some());
+        let bytes: Vec<u8> = (0..=255).collect();
+        let mut a = vec![0.0f32; 256];
+        convert_bytes(&bytes, &mut a, m);
+        for (b, v) in bytes.iter().zip(&a) {
+            assert_eq!(v.to_bits(), (*b as f32 / 255.0 - 0.5).to_bits());
+        }
+        // A divisor whose reciprocal is not exact falls back to division.
+        let odd = ByteMap::new(7.3, 0.0);
+        let mut c = vec![0.0f32; 256];
+        convert_bytes(&bytes, &mut c, odd);
+        for (b, v) in bytes.iter().zip(&c) {
+            assert_eq!(v.to_bits(), (*b as f32 / 7.3).to_bits());
+        }
     }
 }
