@@ -63,10 +63,10 @@ pub struct RapierParams {
     /// substep, turning every finger impact into an 8–10 N substep spike MuJoCo never shows.
     /// Softening rapier's one global contact spring instead lets the box sink millimetres
     /// into the fingers and tilt. A sprung pad (an implicit spring-damper dof between finger
-    /// and pad, a rigid pad–box contact) reproduces both: 90% outcome agreement and a 0.14 N
-    /// median peak difference with MuJoCo on 60 FFB episodes (`sim/CALIBRATION.md`).
+    /// and pad, a rigid pad–box contact) reproduces both: 93% outcome agreement and a 0.17 N
+    /// median peak difference with MuJoCo on 120 script and FFB episodes (`sim/CALIBRATION.md`).
     pub pad_stiffness: f64,
-    /// Damping of the compliant pads (N s/m; default 150).
+    /// Damping of the compliant pads (N s/m; default 300).
     pub pad_damping: f64,
     /// Distance below which rapier builds (speculative) contact constraints (m; default 0.002,
     /// rapier's 0.02 doubles the pad constraints with the finger bodies 3 mm behind them).
@@ -85,7 +85,7 @@ impl Default for RapierParams {
             pgs_iterations: 1,
             friction_in_bias_pass: false,
             pad_stiffness: 17_500.0,
-            pad_damping: 150.0,
+            pad_damping: 300.0,
             prediction_distance: 0.002,
         }
     }
