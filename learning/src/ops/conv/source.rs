@@ -29,27 +29,34 @@ pub(super) struct Scratch {
     pub row: Vec<f32>,
 }
 
-/// How bytes become floats: `byte / divisor + offset`, computed either by an f32
-/// division or, when that gives the same bits for all 256 bytes (true for 255), by a
-/// multiplication with the f64 reciprocal rounded to f32 (several times faster than
-/// vector division).
+/// How bytes become floats: `byte / divisor + offset`. The quotient is computed as a
+/// reciprocal product with one fused correction step, `q = b·r; q += (b − q·d)·r`, when
+/// that gives the bits of the f32 division for all 256 bytes (checked when the map is
+/// made; true for 255), and by the division otherwise. The product path avoids vector
+/// division, the slowest instruction of the conversion.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct ByteMap {
     divisor: f32,
     offset: f32,
-    recip: Option<f64>,
+    recip: Option<f32>,
+}
+
+/// The corrected reciprocal quotient `b / d`.
+#[inline(always)]
+fn corrected_quotient(b: f32, d: f32, r: f32) -> f32 {
+    let q = b * r;
+    let e = (-q).mul_add(d, b);
+    e.mul_add(r, q)
 }
 
 impl ByteMap {
     pub(super) fn new(divisor: f32, offset: f32) -> Self {
-        let r = 1.0 / divisor as f64;
-        let exact = (0..256u32)
-            .all(|b| ((b as f64 * r) as f32).to_bits() == (b as f32 / divisor).to_bits());
-        Self {
-            divisor,
-            offset,
-            recip: exact.then_some(r),
-        }
+        let r = 1.0 / divisor;
+        let exact = (0..256u32).all(|b| {
+            let b = b as f32;
+            corrected_quotient(b, divisor, r).to_bits() == (b / divisor).to_bits()
+        });
+        Self { divisor, offset, recip: exact.then_some(r) }
     }
 }
 
@@ -63,17 +70,17 @@ crate::multiversion! {
 }
 
 crate::multiversion! {
-    /// `dst[i] = f32(src[i] · recip) + offset` (the f64 product rounded once).
-    fn convert_recip(src: &[u8], dst: &mut [f32], recip: f64, offset: f32) {
+    /// `dst[i] = src[i] / divisor + offset` through [`corrected_quotient`].
+    fn convert_recip(src: &[u8], dst: &mut [f32], divisor: f32, recip: f32, offset: f32) {
         for (d, &b) in dst.iter_mut().zip(src) {
-            *d = (b as f64 * recip) as f32 + offset;
+            *d = corrected_quotient(b as f32, divisor, recip) + offset;
         }
     }
 }
 
 fn convert_bytes(src: &[u8], dst: &mut [f32], map: ByteMap) {
     match map.recip {
-        Some(r) => convert_recip(src, dst, r, map.offset),
+        Some(r) => convert_recip(src, dst, map.divisor, r, map.offset),
         None => convert_div(src, dst, map.divisor, map.offset),
     }
 }
