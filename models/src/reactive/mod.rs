@@ -48,6 +48,7 @@ mod config;
 mod data;
 mod learner;
 mod models;
+pub use models::{new_actor, new_critic, new_value};
 mod policy;
 pub mod reward;
 mod train;

@@ -54,11 +54,7 @@ fn set_encoder_stats(e: &ReactiveEncoder, ps: &mut ParamStore, s: &Stats) -> Res
 }
 
 /// A fresh actor for `seed` and `modality` with the statistics and action range set.
-pub(crate) fn new_actor(
-    seed: u64,
-    modality: Modality,
-    s: &Stats,
-) -> Result<(ReactiveActor, ParamStore)> {
+pub fn new_actor(seed: u64, modality: Modality, s: &Stats) -> Result<(ReactiveActor, ParamStore)> {
     let (a, mut ps) = ReactiveActor::new(seed, modality.vision_only());
     set_encoder_stats(&a.encoder, &mut ps, s)?;
     a.set_action_range(&mut ps, &s.action_low, &s.action_high)?;
@@ -66,18 +62,14 @@ pub(crate) fn new_actor(
 }
 
 /// A fresh twin-Q with the statistics set.
-pub(crate) fn new_critic(seed: u64, modality: Modality, s: &Stats) -> Result<(TwinQ, ParamStore)> {
+pub fn new_critic(seed: u64, modality: Modality, s: &Stats) -> Result<(TwinQ, ParamStore)> {
     let (q, mut ps) = TwinQ::new(seed, modality.vision_only());
     set_encoder_stats(&q.encoder, &mut ps, s)?;
     Ok((q, ps))
 }
 
 /// A fresh value network with the statistics set.
-pub(crate) fn new_value(
-    seed: u64,
-    modality: Modality,
-    s: &Stats,
-) -> Result<(ValueNet, ParamStore)> {
+pub fn new_value(seed: u64, modality: Modality, s: &Stats) -> Result<(ValueNet, ParamStore)> {
     let (v, mut ps) = ValueNet::new(seed, modality.vision_only());
     set_encoder_stats(&v.encoder, &mut ps, s)?;
     Ok((v, ps))

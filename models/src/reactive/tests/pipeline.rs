@@ -142,25 +142,29 @@ fn named_bits(ps: &ParamStore) -> Vec<(String, Vec<u32>)> {
 }
 
 #[test]
-fn smoke_runs_are_bit_identical_for_a_seed() {
+fn smoke_runs_are_bit_identical_for_a_seed_and_thread_count() {
     let cfg = ReactiveConfig::smoke();
-    let run = |name: &str, seed: u64| {
+    let run = |name: &str, seed: u64, threads: usize| {
         let out = tmp(name);
-        let s = train_reactive(data(), Modality::Vt, seed, &cfg, &out, 1, &mut |_| {}).unwrap();
+        let s =
+            train_reactive(data(), Modality::Vt, seed, &cfg, &out, threads, &mut |_| {}).unwrap();
         assert!(s.bc_best_step > 0 && s.bc_best_val_mse.is_finite());
         let files = ["actor", "critic", "target_critic", "value"]
             .map(|f| tensors(&s.iql_dir.join(format!("{f}.safetensors"))));
         let bc = tensors(&s.bc_dir.join("actor.safetensors"));
         (out, files, bc)
     };
-    let (out_a, iql_a, bc_a) = run("det-a", 7);
-    let (out_b, iql_b, bc_b) = run("det-b", 7);
+    let (out_a, iql_a, bc_a) = run("det-a", 7, 1);
+    let (out_b, iql_b, bc_b) = run("det-b", 7, 1);
     assert!(
         iql_a == iql_b,
         "IQL parameters differ between identical runs"
     );
     assert!(bc_a == bc_b, "BC parameters differ between identical runs");
-    let (out_c, iql_c, _) = run("det-c", 8);
+    // The engine's kernels split work independently of the thread count.
+    let (out_d, iql_d, bc_d) = run("det-d", 7, 2);
+    assert!(iql_a == iql_d && bc_a == bc_d, "1 and 2 threads differ");
+    let (out_c, iql_c, _) = run("det-c", 8, 1);
     assert!(iql_a[0] != iql_c[0], "another seed gives another actor");
     // The IQL actor moved away from its BC initialisation.
     assert!(iql_a[0] != bc_a);
@@ -171,7 +175,7 @@ fn smoke_runs_are_bit_identical_for_a_seed() {
     assert_eq!(side["param_counts"]["trainable"], 785_751);
     assert_eq!(side["param_counts"]["target_critic"], 350_578);
     assert_eq!(side["bc"]["curve"].as_array().unwrap().len(), 3);
-    for d in [out_a, out_b, out_c] {
+    for d in [out_a, out_b, out_c, out_d] {
         std::fs::remove_dir_all(d).unwrap();
     }
 }
