@@ -30,6 +30,15 @@ pub struct ReactiveArgs {
     /// Worker threads (0: all cores). Results are deterministic for a seed and thread count.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Development override of the preset's BC updates (recorded in the sidecar).
+    #[arg(long)]
+    pub bc_updates: Option<usize>,
+    /// Development override of the preset's IQL updates (recorded in the sidecar).
+    #[arg(long)]
+    pub iql_updates: Option<usize>,
+    /// Development override of the preset's batch size (recorded in the sidecar).
+    #[arg(long)]
+    pub batch: Option<usize>,
     /// No progress bar (log lines still go to stderr).
     #[arg(long)]
     pub quiet: bool,
@@ -38,7 +47,13 @@ pub struct ReactiveArgs {
 pub fn run(a: ReactiveArgs) -> anyhow::Result<()> {
     let modality = Modality::parse(&a.modality)
         .with_context(|| format!("unknown modality `{}` (v, vt)", a.modality))?;
-    let cfg = ReactiveConfig::preset(&a.preset)?;
+    let mut cfg = ReactiveConfig::preset(&a.preset)?;
+    cfg.bc_updates = a.bc_updates.unwrap_or(cfg.bc_updates);
+    cfg.iql_updates = a.iql_updates.unwrap_or(cfg.iql_updates);
+    cfg.batch = a.batch.unwrap_or(cfg.batch);
+    if cfg != ReactiveConfig::preset(&a.preset)? {
+        eprintln!("note: preset `{}` overridden: {cfg:?}", a.preset);
+    }
     let t0 = std::time::Instant::now();
     let data = ReactiveData::load(&a.data)?;
     let (tr, va) = data.episode_counts();

@@ -62,7 +62,9 @@ pub use learner::{
     awr_weights, td_targets, ActorModel, BcLearner, CriticModel, IqlBatch, IqlLearner, IqlStepOut,
     ValueModel,
 };
-pub use policy::{load_reactive_policy, method_dir, parse_method, Algo, ReactivePolicy};
+pub use policy::{
+    load_reactive, load_reactive_policy, method_dir, parse_method, Algo, ReactivePolicy,
+};
 pub use train::{method_dir_name, train_reactive, Progress, RunSummary, SIDECAR};
 
 use std::path::PathBuf;

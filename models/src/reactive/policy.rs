@@ -190,14 +190,19 @@ pub fn method_dir(models: &Path, method: &str) -> Option<PathBuf> {
     Some(models.join(method_dir_name(algo.as_str(), modality, seed)))
 }
 
-/// The policy of a reactive method name (`bc-v`, `bc-vt`, `iql-v`, `iql-vt`, each with an
-/// optional `-s<k>`), loaded from `models/<group>-s<k>/`. `Ok(None)` when `method` is not a
-/// reactive method name; an error when it is but the directory is missing or malformed.
-pub fn load_reactive_policy(method: &str, models: &Path) -> Result<Option<Box<dyn Policy>>> {
+/// The concrete policy of a reactive method name (`bc-v`, `bc-vt`, `iql-v`, `iql-vt`, each
+/// with an optional `-s<k>`), loaded from `models/<group>-s<k>/`; clone it for every
+/// episode. `Ok(None)` when `method` is not a reactive method name; an error when it is but
+/// the directory is missing, incomplete or holds another algorithm or modality.
+pub fn load_reactive(method: &str, models: &Path) -> Result<Option<ReactivePolicy>> {
     let Some((algo, modality, seed)) = parse_method(method) else {
         return Ok(None);
     };
     let dir = models.join(method_dir_name(algo.as_str(), modality, seed));
-    let p = ReactivePolicy::load(&dir, method, algo, modality)?;
-    Ok(Some(Box::new(p)))
+    ReactivePolicy::load(&dir, method, algo, modality).map(Some)
+}
+
+/// [`load_reactive`] as a boxed [`Policy`].
+pub fn load_reactive_policy(method: &str, models: &Path) -> Result<Option<Box<dyn Policy>>> {
+    Ok(load_reactive(method, models)?.map(|p| Box::new(p) as Box<dyn Policy>))
 }
