@@ -269,5 +269,16 @@ fn adapters_load_and_stay_inside_the_training_range() {
         });
         assert!(p.act(&input(&blind, &script)).is_err());
     }
+    // A whole protocol episode through the simulator's runner (renders for the policy).
+    let cond = study_collection_conditions()
+        .into_iter()
+        .find(|c| c.split == "calibration")
+        .unwrap();
+    let mut p = crate::reactive::load_reactive("iql-vt-s1", &out)
+        .unwrap()
+        .unwrap();
+    let mut env = LiftEnv::new(BackendKind::Rapier, false).unwrap();
+    let ep = run_episode(&mut env, &mut p, &cond, RunOptions::default()).unwrap();
+    assert_eq!(ep.record.method, "iql-vt-s1");
     std::fs::remove_dir_all(out).unwrap();
 }
