@@ -27,7 +27,8 @@ pub struct ReactiveArgs {
     /// smoke: a seconds-long run; study: 2,000 BC + 10,000 IQL updates at batch 256.
     #[arg(long, default_value = "study")]
     pub preset: String,
-    /// Worker threads (0: all cores). Results are deterministic for a seed and thread count.
+    /// Worker threads (0: all cores). Parameters are bit-identical for a seed; the smoke test
+    /// also finds them identical for 1 and 2 threads.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Development override of the preset's BC updates (recorded in the sidecar).
