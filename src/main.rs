@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 mod bench;
 mod demo;
 mod diff_cmd;
+mod forecast_cmd;
 mod params_cmd;
 mod protocol_cmd;
 mod sim_cmd;
@@ -39,6 +40,8 @@ enum Command {
     Diff(diff_cmd::DiffArgs),
     /// Train the study's learners (world models, reactive BC + IQL, imagined actors).
     Train(train_cmd::TrainArgs),
+    /// Table 2: world-model forecasts vs persistence and shuffled touch, conformal coverage.
+    Forecast(forecast_cmd::ForecastArgs),
     /// Parameter counts of every network.
     Params(params_cmd::ParamsArgs),
     /// Benchmarks that print JSON objects of rates and ratios.
@@ -55,6 +58,7 @@ fn main() -> anyhow::Result<()> {
         Command::Collect(args) => protocol_cmd::collect_cmd(args),
         Command::Diff(args) => diff_cmd::run(args),
         Command::Train(args) => train_cmd::run(args),
+        Command::Forecast(args) => forecast_cmd::run(args),
         Command::Params(args) => params_cmd::run(args),
         Command::Bench(args) => bench::run(args),
     }

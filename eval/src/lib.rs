@@ -3,6 +3,7 @@
 pub mod collect;
 pub mod conditions;
 pub mod diff;
+pub mod forecast;
 pub mod frames;
 pub mod methods;
 pub mod report;

@@ -137,7 +137,8 @@ impl WmConfig {
         if self.train_stride == 0 || self.val_stride == 0 {
             return bad("strides must be positive");
         }
-        if !(self.lr > 0.0) || !(self.clip > 0.0) || !(self.ema > 0.0 && self.ema <= 1.0) {
+        let positive = self.lr > 0.0 && self.clip > 0.0 && self.ema > 0.0 && self.ema <= 1.0;
+        if !positive {
             return bad("lr and clip must be positive and ema in (0, 1]");
         }
         if !(self.weight_decay >= 0.0) {

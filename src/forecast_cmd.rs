@@ -1,0 +1,56 @@
+//! `vtlift forecast`: Table 2, the world models' forecasts of the script trajectories of the
+//! test conditions against persistence and shuffled touch, with conformal coverage.
+use std::path::PathBuf;
+
+use clap::Args;
+use vtlift_eval::forecast::{run_forecast, ForecastConfig};
+
+#[derive(Args)]
+pub struct ForecastArgs {
+    /// Directory of trained world models (`DIR/*/model.json`, vt and v, any seeds).
+    #[arg(long)]
+    pub models: PathBuf,
+    /// Collection recordings (`calibration_*.mcap` give the conformal radii).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Cache of the script test trajectories (recorded when missing; default DATA/test).
+    #[arg(long)]
+    pub test_data: Option<PathBuf>,
+    /// Output directory for table2.md, table2.csv and forecast.json.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// study: 120 test and 48 calibration episodes; smoke: 2 per domain and 4.
+    #[arg(long, default_value = "study")]
+    pub preset: String,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn run(a: ForecastArgs) -> anyhow::Result<()> {
+    let mut cfg = ForecastConfig::preset(&a.preset)?;
+    cfg.threads = if a.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        a.threads
+    };
+    let test_dir = a.test_data.clone().unwrap_or_else(|| a.data.join("test"));
+    let t0 = std::time::Instant::now();
+    let report = run_forecast(&a.models, &a.data, &test_dir, &a.out, &cfg, !a.quiet)?;
+    for row in report.csv_rows() {
+        let v = row.values;
+        eprintln!(
+            "{:<13} vision {:.3}/{:.3}  vt {:.3}/{:.3}  persistence {:.3}/{:.3}  shuffled {:.3}/{:.3}  vt joint {:.1}%",
+            row.domain, v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8]
+        );
+    }
+    eprintln!(
+        "wrote {}/table2.md, table2.csv, forecast.json in {:.1} s",
+        a.out.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
