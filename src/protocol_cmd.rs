@@ -26,6 +26,9 @@ pub struct EvalArgs {
     /// Output directory (episodes.jsonl, per-episode records, tables).
     #[arg(long)]
     pub out: PathBuf,
+    /// Directory of trained models (for learned and model-assisted methods).
+    #[arg(long)]
+    pub models: Option<PathBuf>,
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -38,7 +41,7 @@ pub struct EvalArgs {
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
-    let ms = methods::resolve(&a.methods)?;
+    let ms = methods::resolve_with(&a.methods, a.models.as_deref())?;
     let conds = conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
     let kind = backend(&a.backend)?;
     let cfg = runner::RunConfig {
@@ -117,6 +120,9 @@ pub struct EpisodeArgs {
     /// Also write the camera frames as PNGs into this directory.
     #[arg(long)]
     pub frames: Option<PathBuf>,
+    /// Directory of trained models (for learned and model-assisted methods).
+    #[arg(long)]
+    pub models: Option<PathBuf>,
 }
 
 pub fn episode(a: EpisodeArgs) -> Result<()> {
@@ -130,7 +136,7 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
         .pop()
         .context("no method given")?;
     let mut env = LiftEnv::new(backend(&a.backend)?, false)?;
-    let mut p = m.policy();
+    let mut p = m.policy().map_err(anyhow::Error::msg)?;
     let want_traj = a.record.is_some() || a.frames.is_some();
     let ep = run_episode(
         &mut env,

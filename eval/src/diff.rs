@@ -197,9 +197,9 @@ pub fn run_diff(
                         group: Some(m.group.clone()),
                         ..Default::default()
                     };
-                    let a = run_episode(er, m.policy().as_mut(), c, opts())
+                    let a = run_episode(er, m.policy()?.as_mut(), c, opts())
                         .map_err(|e| format!("rapier {} {}: {e}", m.name, c.episode_id))?;
-                    let b = run_episode(em, m.policy().as_mut(), c, opts())
+                    let b = run_episode(em, m.policy()?.as_mut(), c, opts())
                         .map_err(|e| format!("mujoco {} {}: {e}", m.name, c.episode_id))?;
                     bar.inc(1);
                     Ok((a, b))

@@ -1,5 +1,6 @@
 //! vtlift experiments.
 #![warn(missing_docs)]
+pub mod branches;
 pub mod collect;
 pub mod conditions;
 pub mod diff;
@@ -8,5 +9,7 @@ pub mod frames;
 pub mod methods;
 pub mod report;
 pub mod runner;
+pub mod selector;
 pub mod stats;
+pub mod stress;
 pub mod table1;

@@ -1,7 +1,14 @@
 //! The method registry: method names → policies.
 //!
-//! Fixed controllers (`script`, `ffb`, `reactive`, `reactive-guard`) need nothing; learned and
-//! model-assisted methods load their checkpoints from a models directory.
+//! - Fixed controllers: `script`, `ffb`, `reactive`, `reactive-guard` (no models).
+//! - Learned and model-assisted methods, each a group with seed policies `-s0`, `-s1`, `-s2`:
+//!   `bc-v`, `bc-vt`, `iql-v`, `iql-vt` (reactive, `MODELS/<group>-s<k>/`),
+//!   `wm-bc-v`, `wm-bc-vt`, `wm-rl-v`, `wm-rl-vt` (imagined actors),
+//!   `model`, `model-guard` (the selector on `MODELS/wm-vt-s<k>/`).
+//!   A group name without a seed expands to its three seed policies.
+//! - `study`: the 34 policy configurations of the study's Table 1.
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use vtlift_sim::policy::{self, Policy};
 
 /// Errors naming an unknown or unavailable method.
@@ -9,7 +16,7 @@ use vtlift_sim::policy::{self, Policy};
 #[non_exhaustive]
 pub enum MethodError {
     /// No such method.
-    #[error("unknown method `{0}` (fixed controllers: script, ffb, reactive, reactive-guard)")]
+    #[error("unknown method `{0}` (fixed: script, ffb, reactive, reactive-guard; learned groups: bc-v, bc-vt, iql-v, iql-vt, wm-bc-v, wm-bc-vt, wm-rl-v, wm-rl-vt, model, model-guard, each with -s0..-s2; or `study`)")]
     Unknown(String),
     /// The method needs trained models.
     #[error("method `{method}` needs trained models: {why}")]
@@ -21,13 +28,16 @@ pub enum MethodError {
     },
 }
 
+type Factory = dyn Fn() -> Result<Box<dyn Policy>, String> + Send + Sync;
+
 /// A method as the protocol runner sees it: a name, its table group, and a policy factory.
+#[derive(Clone)]
 pub struct Method {
     /// Record name (e.g. `ffb`, `model-guard-s1`).
     pub name: String,
     /// Table group (seed replicates share one, e.g. `model-guard`).
     pub group: String,
-    factory: Box<dyn Fn() -> Box<dyn Policy> + Send + Sync>,
+    factory: Arc<Factory>,
 }
 
 impl Method {
@@ -35,17 +45,17 @@ impl Method {
     pub fn new(
         name: impl Into<String>,
         group: impl Into<String>,
-        factory: impl Fn() -> Box<dyn Policy> + Send + Sync + 'static,
+        factory: impl Fn() -> Result<Box<dyn Policy>, String> + Send + Sync + 'static,
     ) -> Self {
         Method {
             name: name.into(),
             group: group.into(),
-            factory: Box::new(factory),
+            factory: Arc::new(factory),
         }
     }
 
-    /// A fresh policy.
-    pub fn policy(&self) -> Box<dyn Policy> {
+    /// A fresh policy (learned ones are read from disk again).
+    pub fn policy(&self) -> Result<Box<dyn Policy>, String> {
         (self.factory)()
     }
 }
@@ -56,24 +66,151 @@ impl std::fmt::Debug for Method {
     }
 }
 
-/// Resolves a comma-separated method list. Fixed controllers only for now; learned methods
-/// come from `vtlift-models` adapters.
-pub fn resolve(list: &str) -> Result<Vec<Method>, MethodError> {
-    let mut out = Vec::new();
-    for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let canonical = match name {
-            "force_feedback" => "ffb",
-            "reactive_no_guard" => "reactive",
-            "reactive_guard" => "reactive-guard",
-            n => n,
-        };
-        if policy::fixed(canonical).is_none() {
-            return Err(MethodError::Unknown(name.into()));
+/// The learned and model-assisted groups of the study, in Table 1 order.
+pub const LEARNED_GROUPS: [&str; 10] = [
+    "wm-bc-v",
+    "wm-bc-vt",
+    "wm-rl-v",
+    "wm-rl-vt",
+    "bc-v",
+    "bc-vt",
+    "iql-v",
+    "iql-vt",
+    "model-guard",
+    "model",
+];
+
+/// The study's 34 policy configurations.
+pub fn study_methods() -> Vec<String> {
+    let mut v: Vec<String> = LEARNED_GROUPS[..8]
+        .iter()
+        .flat_map(|g| (0..3).map(move |s| format!("{g}-s{s}")))
+        .collect();
+    v.extend(["script", "ffb"].map(String::from));
+    v.extend(
+        LEARNED_GROUPS[8..]
+            .iter()
+            .flat_map(|g| (0..3).map(move |s| format!("{g}-s{s}"))),
+    );
+    v.extend(["reactive-guard", "reactive"].map(String::from));
+    v
+}
+
+/// The group of a method name: the name without its `-s<k>` seed suffix.
+pub fn group_of(name: &str) -> String {
+    match name.rsplit_once("-s") {
+        Some((g, s)) if !s.is_empty() && s.chars().all(|c| c.is_ascii_digit()) => g.to_string(),
+        _ => name.to_string(),
+    }
+}
+
+fn load_learned(name: &str, models: &Path) -> Result<Option<Box<dyn Policy>>, String> {
+    if let Some(p) =
+        vtlift_models::reactive::load_reactive_policy(name, models).map_err(|e| e.to_string())?
+    {
+        return Ok(Some(p));
+    }
+    if let Some(p) = crate::selector::load_selector(name, models)? {
+        return Ok(Some(p));
+    }
+    load_imagined(name, models)
+}
+
+#[allow(clippy::unnecessary_wraps)]
+fn load_imagined(name: &str, _models: &Path) -> Result<Option<Box<dyn Policy>>, String> {
+    if name.starts_with("wm-bc-") || name.starts_with("wm-rl-") {
+        return Err(format!(
+            "imagined-actor policies (`{name}`) are not wired in yet"
+        ));
+    }
+    Ok(None)
+}
+
+/// Resolves a comma-separated method list; learned methods load from `models` (checked
+/// once here, so a missing checkpoint fails before any episode runs).
+pub fn resolve_with(list: &str, models: Option<&Path>) -> Result<Vec<Method>, MethodError> {
+    let mut names = Vec::new();
+    for raw in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        match raw {
+            "study" => names.extend(study_methods()),
+            g if LEARNED_GROUPS.contains(&g) => names.extend((0..3).map(|s| format!("{g}-s{s}"))),
+            n => names.push(n.to_string()),
         }
-        let n = canonical.to_string();
-        out.push(Method::new(n.clone(), n.clone(), move || {
-            policy::fixed(&n).expect("checked above")
-        }));
+    }
+    let mut out = Vec::new();
+    for name in names {
+        let canonical = match name.as_str() {
+            "force_feedback" => "ffb".to_string(),
+            "reactive_no_guard" => "reactive".to_string(),
+            "reactive_guard" => "reactive-guard".to_string(),
+            n => n.to_string(),
+        };
+        if policy::fixed(&canonical).is_some() {
+            let n = canonical.clone();
+            out.push(Method::new(n.clone(), n.clone(), move || {
+                policy::fixed(&n).ok_or_else(|| "fixed".to_string())
+            }));
+            continue;
+        }
+        let is_learned = LEARNED_GROUPS.contains(&group_of(&canonical).as_str());
+        if !is_learned {
+            return Err(MethodError::Unknown(name));
+        }
+        let Some(dir) = models else {
+            return Err(MethodError::NeedsModels {
+                method: canonical,
+                why: "pass --models DIR".into(),
+            });
+        };
+        let dir: PathBuf = dir.to_path_buf();
+        match load_learned(&canonical, &dir) {
+            Ok(Some(_)) => {}
+            Ok(None) => return Err(MethodError::Unknown(name)),
+            Err(why) => {
+                return Err(MethodError::NeedsModels {
+                    method: canonical,
+                    why,
+                })
+            }
+        }
+        let n = canonical.clone();
+        out.push(Method::new(
+            canonical.clone(),
+            group_of(&canonical),
+            move || load_learned(&n, &dir)?.ok_or_else(|| format!("`{n}` is not a learned method")),
+        ));
     }
     Ok(out)
+}
+
+/// Resolves fixed controllers only (no models directory).
+pub fn resolve(list: &str) -> Result<Vec<Method>, MethodError> {
+    resolve_with(list, None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn study_has_34_policies_in_14_groups() {
+        let m = study_methods();
+        assert_eq!(m.len(), 34);
+        let mut groups: Vec<String> = m.iter().map(|n| group_of(n)).collect();
+        groups.dedup();
+        assert_eq!(groups.len(), 14);
+        assert_eq!(group_of("model-guard-s2"), "model-guard");
+        assert_eq!(group_of("reactive-guard"), "reactive-guard");
+    }
+
+    #[test]
+    fn learned_methods_need_models_and_unknown_names_are_named() {
+        let e = resolve("iql-vt-s0").unwrap_err();
+        assert!(e.to_string().contains("pass --models DIR"), "{e}");
+        let e = resolve("jiggle").unwrap_err();
+        assert!(e.to_string().contains("unknown method `jiggle`"), "{e}");
+        let e = resolve_with("model-s0", Some(Path::new("/nonexistent"))).unwrap_err();
+        assert!(e.to_string().contains("model-s0"), "{e}");
+        assert_eq!(resolve("script,ffb").unwrap().len(), 2);
+    }
 }

@@ -138,7 +138,9 @@ pub fn run_protocol(
                 |env, &(mi, ci)| {
                     let env = env.as_mut().map_err(|e| RunError::Sim(e.clone()))?;
                     let (m, c) = (&methods[mi], &conditions[ci]);
-                    let mut policy = m.policy();
+                    let mut policy = m
+                        .policy()
+                        .map_err(|e| RunError::Sim(format!("{}: {e}", m.name)))?;
                     let ep = run_episode(
                         env,
                         policy.as_mut(),

@@ -1,0 +1,377 @@
+//! Running the stress experiment: clean and stressed record trees, resumable.
+//!
+//! Layout of `OUT/`:
+//! * `bank.json`: the bank's [`BankStats`] (sizes, scale, synthetic flag, provenance,
+//!   fingerprint); `blocks.json`: every condition's two [`BlockRef`]s.
+//! * `clean/`: [`run_protocol`]'s output (`records/<method>/<episode_id>.json`,
+//!   `episodes.jsonl`), exactly as `vtlift eval` writes it.
+//! * `stress/`: the same layout with [`StressRecord`]s (the episode record plus the bank
+//!   fingerprint, blocks and [`InjectionCounts`]); `episodes.jsonl` rows read as plain
+//!   episode records too (`crate::runner::read_episodes`).
+//! * the tables and `summary.json` ([`super::tables`]).
+//!
+//! A rerun skips finished episodes of both trees. A stressed record from another bank or
+//! backend is an error (use another `--out`), never silently mixed.
+use super::bank::{BankStats, ResidualBank};
+use super::inject::{InjectionCounts, ResidualInjector};
+use super::sample::{sample_blocks, Block, BlockRef, ConditionBlocks};
+use crate::methods::{self, Method};
+use crate::report::write_atomic;
+use crate::runner::{record_path, run_protocol, RunConfig, RunError};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use vtlift_sim::backend::BackendKind;
+use vtlift_sim::condition::Condition;
+use vtlift_sim::env::LiftEnv;
+use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions};
+
+/// Errors of the stress experiment.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StressError {
+    /// Some requested methods cannot be run (yet).
+    #[error("{} of the requested methods are not available: {}\n{}\nrun the available subset with --methods {}", missing.len(), missing.join(", "), details.join("\n"), if available.is_empty() { "<list>".to_string() } else { available.join(",") })]
+    Methods {
+        /// The unavailable names.
+        missing: Vec<String>,
+        /// Why, one line each.
+        details: Vec<String>,
+        /// The requested names that resolved.
+        available: Vec<String>,
+    },
+    /// The clean run failed.
+    #[error("clean run: {0}")]
+    Clean(#[source] RunError),
+    /// A stressed episode failed.
+    #[error("stressed episode {episode_id} of method `{method}` failed: {source}")]
+    Episode {
+        /// Method.
+        method: String,
+        /// Condition.
+        episode_id: String,
+        /// Cause.
+        source: vtlift_sim::SimError,
+    },
+    /// The simulator could not be built.
+    #[error("could not build the simulator: {0}")]
+    Sim(String),
+    /// A file could not be read or written.
+    #[error("{}: {message}", path.display())]
+    Io {
+        /// File.
+        path: PathBuf,
+        /// Problem.
+        message: String,
+    },
+    /// The output directory holds stressed records of another bank or backend.
+    #[error("{}: {message}; use another --out", path.display())]
+    Mixed {
+        /// Offending record.
+        path: PathBuf,
+        /// What differs.
+        message: String,
+    },
+    /// Clean and stressed records do not pair up, or the input is empty.
+    #[error("{0}")]
+    Pairing(String),
+}
+
+/// How to run the experiment.
+#[derive(Clone, Debug)]
+pub struct StressConfig {
+    /// Physics engine.
+    pub backend: BackendKind,
+    /// Output directory (`clean/`, `stress/`, tables, summary).
+    pub out_dir: PathBuf,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// Show progress bars.
+    pub progress: bool,
+    /// Bootstrap resamples (study: 2,000).
+    pub resamples: usize,
+    /// Bootstrap seed (study: 20401010).
+    pub bootstrap_seed: u64,
+}
+
+impl StressConfig {
+    /// The study's bootstrap settings on `backend`, writing to `out_dir`.
+    pub fn study(backend: BackendKind, out_dir: impl Into<PathBuf>) -> Self {
+        StressConfig {
+            backend,
+            out_dir: out_dir.into(),
+            threads: 0,
+            progress: false,
+            resamples: crate::stats::STUDY_RESAMPLES,
+            bootstrap_seed: crate::stats::STUDY_BOOTSTRAP_SEED,
+        }
+    }
+
+    fn run_config(&self, sub: &str) -> RunConfig {
+        RunConfig {
+            backend: self.backend,
+            out_dir: self.out_dir.join(sub),
+            threads: self.threads,
+            progress: self.progress,
+        }
+    }
+}
+
+/// The stress part of a stressed record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StressInfo {
+    /// [`ResidualBank::fingerprint`] of the bank used.
+    pub bank: String,
+    /// Finger 1 and finger 2 blocks.
+    pub blocks: [BlockRef; 2],
+    /// What the injection did.
+    pub counts: InjectionCounts,
+}
+
+/// One stressed execution: the usual record (outcomes from the true physics) and the
+/// injection.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StressRecord {
+    /// The episode record.
+    #[serde(flatten)]
+    pub record: EpisodeRecord,
+    /// The injection.
+    pub stress: StressInfo,
+}
+
+/// Resolves method names one by one through [`methods::resolve`], reporting *every*
+/// unavailable name at once.
+pub fn resolve_methods(names: &[String]) -> Result<Vec<Method>, StressError> {
+    let (mut ok, mut missing, mut details) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(StressError::Pairing(format!(
+                "method `{n}` is listed twice"
+            )));
+        }
+        match methods::resolve(n) {
+            Ok(mut m) if m.len() == 1 => ok.push(m.remove(0)),
+            Ok(_) => {
+                missing.push(n.clone());
+                details.push(format!("  {n}: does not name one method"));
+            }
+            Err(e) => {
+                missing.push(n.clone());
+                details.push(format!("  {n}: {e}"));
+            }
+        }
+    }
+    if ok.is_empty() && missing.is_empty() {
+        return Err(StressError::Pairing("no methods given".into()));
+    }
+    if !missing.is_empty() {
+        return Err(StressError::Methods {
+            missing,
+            details,
+            available: ok.iter().map(|m| m.name.clone()).collect(),
+        });
+    }
+    Ok(ok)
+}
+
+fn io_err(path: &Path) -> impl FnOnce(String) -> StressError + '_ {
+    move |message| StressError::Io {
+        path: path.to_path_buf(),
+        message,
+    }
+}
+
+fn load_stress_record(path: &Path) -> Option<StressRecord> {
+    let text = std::fs::read_to_string(path).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Runs every method on every condition with the bank's residuals injected, writing
+/// stressed records under `out_dir` (skipping finished ones) and `out_dir/episodes.jsonl`.
+/// Returns the records in protocol order (methods outer, conditions inner).
+pub fn run_stressed(
+    methods: &[Method],
+    conditions: &[Condition],
+    bank: &ResidualBank,
+    cfg: &RunConfig,
+) -> Result<Vec<StressRecord>, StressError> {
+    let fingerprint = bank.fingerprint();
+    let blocks: Vec<[Block; 2]> = conditions
+        .iter()
+        .map(|c| sample_blocks(bank, c.seed))
+        .collect();
+    let mut jobs = Vec::new();
+    let mut done: Vec<Option<StressRecord>> = Vec::new();
+    for (mi, m) in methods.iter().enumerate() {
+        for (ci, c) in conditions.iter().enumerate() {
+            let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
+            let existing = load_stress_record(&path)
+                .filter(|r| r.record.seed == c.seed && r.record.method == m.name);
+            if let Some(r) = &existing {
+                if r.record.backend != cfg.backend.name() {
+                    return Err(StressError::Mixed {
+                        message: format!(
+                            "holds a record from backend `{}`, this run uses `{}`",
+                            r.record.backend,
+                            cfg.backend.name()
+                        ),
+                        path,
+                    });
+                }
+                if r.stress.bank != fingerprint {
+                    return Err(StressError::Mixed {
+                        message: format!(
+                            "holds a record stressed with bank {}, this run's bank is {fingerprint}",
+                            r.stress.bank
+                        ),
+                        path,
+                    });
+                }
+            } else {
+                jobs.push((mi, ci));
+            }
+            done.push(existing);
+        }
+    }
+    let bar = if cfg.progress {
+        ProgressBar::new(jobs.len() as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "stressed [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(cfg.threads)
+        .build()
+        .map_err(|e| io_err(&cfg.out_dir)(format!("thread pool: {e}")))?;
+    let results: Vec<Result<(usize, StressRecord), StressError>> = pool.install(|| {
+        jobs.par_iter()
+            .map_init(
+                || LiftEnv::new(cfg.backend, false).map_err(|e| e.to_string()),
+                |env, &(mi, ci)| {
+                    let env = env.as_mut().map_err(|e| StressError::Sim(e.clone()))?;
+                    let (m, c) = (&methods[mi], &conditions[ci]);
+                    let mut policy = m.policy().map_err(StressError::Sim)?;
+                    let mut injector = ResidualInjector::new(&blocks[ci]);
+                    let ep = run_episode(
+                        env,
+                        policy.as_mut(),
+                        c,
+                        RunOptions {
+                            group: Some(m.group.clone()),
+                            tactile_filter: Some(&mut injector),
+                            ..Default::default()
+                        },
+                    )
+                    .map_err(|source| StressError::Episode {
+                        method: m.name.clone(),
+                        episode_id: c.episode_id.clone(),
+                        source,
+                    })?;
+                    let rec = StressRecord {
+                        record: ep.record,
+                        stress: StressInfo {
+                            bank: fingerprint.clone(),
+                            blocks: blocks[ci].clone().map(|b| b.source),
+                            counts: injector.counts(),
+                        },
+                    };
+                    let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
+                    let text = serde_json::to_string_pretty(&rec).expect("records serialise");
+                    write_atomic(&path, text.as_bytes())
+                        .map_err(|e| io_err(&path)(e.to_string()))?;
+                    bar.inc(1);
+                    Ok((mi * conditions.len() + ci, rec))
+                },
+            )
+            .collect()
+    });
+    bar.finish();
+    for r in results {
+        let (slot, rec) = r?;
+        done[slot] = Some(rec);
+    }
+    let records: Vec<StressRecord> = done
+        .into_iter()
+        .map(|r| r.expect("every slot filled"))
+        .collect();
+    let mut jsonl = String::new();
+    for r in &records {
+        jsonl.push_str(&serde_json::to_string(r).expect("records serialise"));
+        jsonl.push('\n');
+    }
+    let path = cfg.out_dir.join("episodes.jsonl");
+    write_atomic(&path, jsonl.as_bytes()).map_err(|e| io_err(&path)(e.to_string()))?;
+    Ok(records)
+}
+
+/// Every condition's blocks, in condition order.
+pub fn condition_blocks(bank: &ResidualBank, conditions: &[Condition]) -> Vec<ConditionBlocks> {
+    conditions
+        .iter()
+        .map(|c| ConditionBlocks {
+            episode_id: c.episode_id.clone(),
+            seed: c.seed,
+            fingers: sample_blocks(bank, c.seed).map(|b| b.source),
+        })
+        .collect()
+}
+
+fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<(), StressError> {
+    let text = serde_json::to_string_pretty(v).expect("serialises");
+    write_atomic(path, text.as_bytes()).map_err(|e| io_err(path)(e.to_string()))
+}
+
+/// The whole experiment: bank and block manifests, the clean and stressed runs, the paired
+/// analysis, and the tables and `summary.json` (see the module docs for the layout).
+pub fn run_experiment(
+    methods: &[Method],
+    conditions: &[Condition],
+    bank: &ResidualBank,
+    cfg: &StressConfig,
+) -> Result<super::StressSummary, StressError> {
+    if methods.is_empty() || conditions.is_empty() {
+        return Err(StressError::Pairing(
+            "the experiment needs at least one method and one condition".into(),
+        ));
+    }
+    let out = &cfg.out_dir;
+    let stats: BankStats = bank.stats();
+    let manifest = out.join("bank.json");
+    if let Ok(text) = std::fs::read_to_string(&manifest) {
+        let old: Option<BankStats> = serde_json::from_str(&text).ok();
+        if let Some(old) = old.filter(|o| o.fingerprint != stats.fingerprint) {
+            return Err(StressError::Mixed {
+                path: manifest,
+                message: format!(
+                    "was written for bank {}, this run's bank is {}",
+                    old.fingerprint, stats.fingerprint
+                ),
+            });
+        }
+    }
+    write_json(&manifest, &stats)?;
+    write_json(
+        &out.join("blocks.json"),
+        &condition_blocks(bank, conditions),
+    )?;
+    let clean =
+        run_protocol(methods, conditions, &cfg.run_config("clean")).map_err(StressError::Clean)?;
+    let stress = run_stressed(methods, conditions, bank, &cfg.run_config("stress"))?;
+    let summary = super::analyze(
+        &clean,
+        &stress,
+        stats,
+        cfg.backend.name(),
+        cfg.resamples,
+        cfg.bootstrap_seed,
+    )?;
+    super::tables::write_all(&summary, out)?;
+    Ok(summary)
+}
