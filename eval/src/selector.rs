@@ -121,6 +121,10 @@ pub fn select(
     (best.map(|b| b.0), scored)
 }
 
+/// Forecasts of every candidate: per-step per-finger peaks (N), the decoded current normals
+/// (N) and the heights after the horizon (m).
+type CandidateForecast = (Vec<[[f64; 2]; HORIZON]>, [f64; 2], Vec<f64>);
+
 /// The model-assisted policy (`model-s<k>` or `model-guard-s<k>`).
 pub struct ModelAssisted {
     name: String,
@@ -151,7 +155,7 @@ impl ModelAssisted {
         &self,
         input: &PolicyInput<'_>,
         cands: &[[f64; 2]],
-    ) -> Result<(Vec<[[f64; 2]; HORIZON]>, [f64; 2], Vec<f64>), String> {
+    ) -> Result<CandidateForecast, String> {
         let frames = input
             .history
             .frames()
