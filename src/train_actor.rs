@@ -1,9 +1,163 @@
-//! `vtlift train actor` (not built yet).
+//! `vtlift train actor`: WM-BC or WM-RL on a frozen world model for one seed.
+//!
+//! `--out` is the models directory: the run writes `OUT/wm-bc-<m>-s<seed>/` (mode bc) or
+//! `OUT/wm-rl-<m>-s<seed>/` (mode rl, starting from `--bc DIR` or `OUT/wm-bc-<m>-s<seed>/`);
+//! `both` runs BC then RL. The modality `<m>` is the world model's. `vtlift eval --models OUT`
+//! reads the methods `wm-bc-<m>-s<seed>` and `wm-rl-<m>-s<seed>` from there.
+//! `--profile-updates N` times N study-batch updates of each stage (on the given data),
+//! prints the projected wall time of a full BC + RL run, and writes nothing.
+use std::path::PathBuf;
+
+use anyhow::Context;
 use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use vtlift_models::data::{Dataset, LoadOptions, Split};
+use vtlift_models::imagination::{self, ImaginationConfig, RunOptions, Stage};
 
 #[derive(Args)]
-pub struct ActorArgs {}
+pub struct ActorArgs {
+    /// World-model directory (model.json + model.safetensors), e.g. MODELS/wm-vt-s0.
+    #[arg(long)]
+    pub wm: PathBuf,
+    /// bc (WM-BC), rl (WM-RL from WM-BC's exact weights) or both.
+    #[arg(long)]
+    pub mode: String,
+    /// Seed of the actor (and value) initialisation and batch sampling.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Directory of collection recordings (training split used; the world model's data).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Models directory; the run writes `wm-<mode>-<m>-s<seed>/` in it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// For rl: the WM-BC directory (default OUT/wm-bc-<m>-s<seed>).
+    #[arg(long)]
+    pub bc: Option<PathBuf>,
+    /// study: 1,000 BC / 1,500 RL updates at batch 256; smoke: seconds, every code path.
+    #[arg(long, default_value = "study")]
+    pub preset: String,
+    /// Worker threads (0: all cores). Results are deterministic for a seed and thread count.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Make this many updates of each stage, print step times and the projected wall time
+    /// of the preset's BC + RL run, save nothing.
+    #[arg(long)]
+    pub profile_updates: Option<usize>,
+    /// No progress bar (log lines still go to stderr).
+    #[arg(long)]
+    pub quiet: bool,
+}
 
-pub fn run(_a: ActorArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`vtlift train actor` is not implemented yet")
+pub fn run(a: ActorArgs) -> anyhow::Result<()> {
+    let stages: Vec<Stage> = match a.mode.as_str() {
+        "bc" => vec![Stage::Bc],
+        "rl" => vec![Stage::Rl],
+        "both" => vec![Stage::Bc, Stage::Rl],
+        other => anyhow::bail!("unknown mode `{other}` (bc, rl, both)"),
+    };
+    let config = ImaginationConfig::preset(&a.preset)?;
+    let t0 = std::time::Instant::now();
+    let ds = Dataset::load_dir(
+        &a.data,
+        &LoadOptions {
+            name_prefixes: vec!["train".into()],
+            splits: vec![Split::Train],
+            max_per_split: config.max_episodes,
+            threads: a.threads,
+            ..Default::default()
+        },
+    )
+    .with_context(|| format!("loading recordings from {}", a.data.display()))?;
+    eprintln!(
+        "data {}: {} train episodes, loaded in {:.1} s",
+        a.data.display(),
+        ds.indices(Split::Train).len(),
+        t0.elapsed().as_secs_f64()
+    );
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(0)
+    };
+    let style = |phase: &str| {
+        ProgressStyle::with_template(&format!(
+            "{phase} [{{bar:30}}] {{pos}}/{{len}} updates, {{elapsed}} elapsed, ETA {{eta}}"
+        ))
+        .expect("valid template")
+        .progress_chars("=> ")
+    };
+    let mut phase = "";
+    let mut on_progress = |p: &imagination::Progress| {
+        if p.phase != phase {
+            phase = p.phase;
+            bar.set_style(style(p.phase));
+            bar.set_length(p.total as u64);
+            bar.reset();
+        }
+        bar.set_position(p.step as u64);
+        if let Some(line) = &p.log {
+            bar.println(line);
+            if a.quiet {
+                eprintln!("{line}");
+            }
+        }
+    };
+    for stage in stages {
+        let opts = RunOptions {
+            wm_dir: a.wm.clone(),
+            out: a.out.clone(),
+            stage,
+            seed: a.seed,
+            config: config.clone(),
+            bc_dir: a.bc.clone(),
+            threads: a.threads,
+            profile_updates: a.profile_updates,
+        };
+        let s = imagination::run_stage(&ds, &opts, &mut on_progress)?;
+        bar.finish_and_clear();
+        let t = s.timings;
+        if a.profile_updates.is_some() {
+            println!(
+                "{}",
+                serde_json::json!({
+                    "starts": s.starts,
+                    "threads": a.threads,
+                    "encode_s": t.encode_s,
+                    "bc_update_s": t.bc_update_s,
+                    "rl_update_s": t.rl_update_s,
+                    "eval_s": t.eval_s,
+                    "preset": config.preset,
+                    "projected_bc_plus_rl_s": t.project(&config),
+                })
+            );
+            // Profiling covers both stages at once.
+            break;
+        }
+        let side = s.sidecar.context("a saved run has a sidecar")?;
+        eprintln!(
+            "{}: {} starts, encoded in {:.1} s, {:.1} ms/update, wall {:.1} s -> {}",
+            side.method,
+            s.starts,
+            t.encode_s,
+            1e3 * side.mean_update_s,
+            side.wall_s,
+            s.dir
+                .as_ref()
+                .map_or(String::new(), |d| d.display().to_string())
+        );
+        if let Some(e) = side.eval_bc {
+            eprintln!(
+                "  imagined (no bootstrap) BC: return {:+.4}, height {:.3}, force {:.4}",
+                e.discounted_return, e.height, e.force
+            );
+        }
+        if let Some(e) = side.eval_rl {
+            eprintln!(
+                "  imagined (no bootstrap) RL: return {:+.4}, height {:.3}, force {:.4}",
+                e.discounted_return, e.height, e.force
+            );
+        }
+    }
+    Ok(())
 }

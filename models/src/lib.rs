@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod data;
+pub mod imagination;
 pub mod nets;
 pub mod reactive;
 pub mod world_model;
@@ -14,6 +15,8 @@ pub fn param_counts() -> Vec<(&'static str, usize)> {
     let (_, twin_q) = nets::TwinQ::new(0, false);
     let (_, value) = nets::ValueNet::new(0, false);
     let (a, q, v) = (actor.num_params(), twin_q.num_params(), value.num_params());
+    let (_, wm_actor) = nets::WmActor::new(0);
+    let (_, wm_value) = nets::WmValue::new(0);
     vec![
         ("world_model", wm.num_params()),
         ("reactive_actor", a),
@@ -22,5 +25,8 @@ pub fn param_counts() -> Vec<(&'static str, usize)> {
         ("iql_trainable", a + q + v),
         // The target critic is a frozen copy of the twin-Q, encoder included.
         ("target_critic", twin_q.clone().num_params()),
+        ("wm_actor", wm_actor.num_params()),
+        // WM-RL's value; its EMA target copy has as many frozen parameters again.
+        ("wm_value", wm_value.num_params()),
     ]
 }

@@ -1,0 +1,165 @@
+//! WM-BC and WM-RL actors as [`vtlift_sim::policy::Policy`]s.
+//!
+//! Method names: `wm-bc-v`, `wm-bc-vt`, `wm-rl-v`, `wm-rl-vt`, optionally with a seed suffix
+//! `-s<k>` (seed 0 without one). [`load_wm_policy`]`(name, MODELS)` reads
+//! `MODELS/wm-<stage>-<m>-s<k>/` (`actor.safetensors`, `actor.json`) and the world model its
+//! sidecar names (fingerprint checked). At every active query (t ≥ 44) the policy stacks the
+//! 3-frame history like the training data ([`crate::reactive::stack_frames`]: oldest first,
+//! front-padded from the first query at t = 42), encodes it with the frozen world model
+//! (eval mode; the vision-only model zeroes normalised touch itself), and replies with the
+//! actor's (a₂, a₆) in the training-action range. Warm-up queries (t = 42, 43) get the
+//! default reply, which the protocol ignores.
+
+use std::path::Path;
+
+use vtlift_learning::{Graph, Par, ParamStore};
+use vtlift_sim::policy::{Policy, PolicyInput, Reply};
+use vtlift_sim::SimError;
+
+use super::checkpoint::{load_actor_dir, method_dir_name, Stage};
+use super::{ImaginationError, Result};
+use crate::nets::{WmActor, WorldModel};
+use crate::reactive::{stack_frames, ObsBatch};
+use crate::world_model::Modality;
+
+/// Parses `wm-<bc|rl>-<v|vt>[-s<k>]` into (stage, modality, seed; 0 without a suffix).
+pub fn parse_wm_method(name: &str) -> Option<(Stage, Modality, u64)> {
+    let rest = name.strip_prefix("wm-")?;
+    let mut parts = rest.split('-');
+    let stage = Stage::parse(parts.next()?)?;
+    let modality = Modality::parse(parts.next()?)?;
+    let seed = match parts.next() {
+        None => 0,
+        Some(s) => {
+            let digits = s.strip_prefix('s')?;
+            if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+                return None;
+            }
+            digits.parse().ok()?
+        }
+    };
+    if parts.next().is_some() {
+        return None;
+    }
+    Some((stage, modality, seed))
+}
+
+/// A trained imagined actor on its frozen world model. Cloning is cheap (tensors share
+/// their buffers), so a method factory can clone one loaded policy.
+#[derive(Clone, Debug)]
+pub struct WmPolicy {
+    name: String,
+    wm: WorldModel,
+    wm_ps: ParamStore,
+    actor: WmActor,
+    actor_ps: ParamStore,
+}
+
+impl WmPolicy {
+    /// Loads the actor directory `dir`, checks that it holds `stage` on a `modality` world
+    /// model, and loads that world model; `name` is the method name used in records.
+    pub fn load(dir: &Path, name: &str, stage: Stage, modality: Modality) -> Result<Self> {
+        let a = load_actor_dir(dir)?;
+        if a.sidecar.stage != stage || a.sidecar.modality != modality {
+            return Err(ImaginationError::Checkpoint {
+                path: dir.to_path_buf(),
+                reason: format!(
+                    "holds wm-{}-{}, requested wm-{}-{}",
+                    a.sidecar.stage.as_str(),
+                    a.sidecar.modality.name(),
+                    stage.as_str(),
+                    modality.name()
+                ),
+            });
+        }
+        let wm = a.sidecar.world_model.load(dir)?;
+        Ok(Self::new(name, wm.wm, wm.ps, a.actor, a.ps))
+    }
+
+    /// A policy from networks in memory.
+    pub fn new(
+        name: &str,
+        wm: WorldModel,
+        wm_ps: ParamStore,
+        actor: WmActor,
+        actor_ps: ParamStore,
+    ) -> Self {
+        Self {
+            name: name.to_string(),
+            wm,
+            wm_ps,
+            actor,
+            actor_ps,
+        }
+    }
+
+    /// The action `[a₂, a₆]` for the first row of an observation batch, clamped to [−1, 1]
+    /// (the training range lies inside it).
+    pub fn action(&self, obs: &ObsBatch) -> Result<[f64; 2]> {
+        let g = Graph::no_grad(Par::Seq);
+        let z = self
+            .wm
+            .encode(&g, &self.wm_ps, &obs.rgb, &obs.tactile, &obs.proprio, None)?;
+        let d = self.actor.forward(&self.actor_ps, z)?.to_vec();
+        if d.len() < 2 || !d[..2].iter().all(|v| v.is_finite()) {
+            return Err(ImaginationError::NonFinite {
+                what: "policy action",
+                step: 0,
+            });
+        }
+        Ok([
+            (d[0] as f64).clamp(-1.0, 1.0),
+            (d[1] as f64).clamp(-1.0, 1.0),
+        ])
+    }
+}
+
+impl Policy for WmPolicy {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn needs_rgb(&self) -> bool {
+        true
+    }
+
+    fn act(&mut self, input: &PolicyInput<'_>) -> vtlift_sim::Result<Reply> {
+        if !input.control_active {
+            return Ok(Reply::default());
+        }
+        let err = |message: String| SimError::Data {
+            origin: format!("policy `{}` at t = {}", self.name, input.t),
+            message,
+        };
+        let frames = input
+            .history
+            .frames()
+            .map(|f| {
+                f.rgb
+                    .as_deref()
+                    .map(|rgb| (rgb, &f.tactile, &f.proprio))
+                    .ok_or_else(|| err("a history frame has no image".into()))
+            })
+            .collect::<vtlift_sim::Result<Vec<_>>>()?;
+        let obs = stack_frames(&frames).map_err(|e| err(e.to_string()))?;
+        let action = self.action(&obs).map_err(|e| err(e.to_string()))?;
+        Ok(Reply {
+            action,
+            ..Reply::default()
+        })
+    }
+}
+
+/// The policy of an imagined-actor method name (`wm-bc-v`, `wm-bc-vt`, `wm-rl-v`,
+/// `wm-rl-vt`, each with an optional `-s<k>`), loaded from `models/wm-<stage>-<m>-s<k>/`.
+/// `Ok(None)` when `method` is not such a name; an error when it is but the directory (or
+/// its world model) is missing or malformed.
+pub fn load_wm_policy(method: &str, models: &Path) -> Result<Option<Box<dyn Policy>>> {
+    let Some((stage, modality, seed)) = parse_wm_method(method) else {
+        return Ok(None);
+    };
+    let dir = models.join(method_dir_name(stage, modality, seed));
+    Ok(Some(Box::new(WmPolicy::load(
+        &dir, method, stage, modality,
+    )?)))
+}
