@@ -107,7 +107,13 @@ pub(super) fn split_image(g: &ConvGeom, x: &[f32], xs: &mut Vec<f32>) {
 /// `co` of the block whose packed weights start at `w`.
 #[target_feature(enable = "avx512f")]
 #[inline]
-unsafe fn fwd_tile<const R: usize, const V: usize, const C: usize, const S: usize>(
+unsafe fn fwd_tile<
+    const R: usize,
+    const V: usize,
+    const C: usize,
+    const S: usize,
+    const KW: usize,
+>(
     xs: *const f32,
     g: &ConvGeom,
     oy: usize,
@@ -135,16 +141,24 @@ unsafe fn fwd_tile<const R: usize, const V: usize, const C: usize, const S: usiz
     // and that rows oy..oy+R, columns ox0..ox0+16V (masked to ow) of channels co..co+C of
     // `out` exist.
     unsafe {
+        // With a constant kernel width the tap loop unrolls and every load is a row
+        // pointer plus a constant displacement.
+        let kw = if KW == 0 { g.kw } else { KW };
         let mut wt = w;
         for ci in 0..g.c_in {
             for ky in 0..g.kh {
                 let base = xs.add(ci * plane + (oy * S + ky) * pitch + ox0);
-                for kx in 0..g.kw {
-                    let off = (kx % S) * wp + kx / S;
+                let mut rows = [[base; S]; R];
+                for (r, row) in rows.iter_mut().enumerate() {
+                    for (ph, p) in row.iter_mut().enumerate() {
+                        *p = base.add(r * S * pitch + ph * wp);
+                    }
+                }
+                for kx in 0..kw {
                     let mut xv = [[_mm512_setzero_ps(); V]; R];
                     for (r, row) in xv.iter_mut().enumerate() {
                         for (v, x) in row.iter_mut().enumerate() {
-                            *x = _mm512_loadu_ps(base.add(r * S * pitch + off + 16 * v));
+                            *x = _mm512_loadu_ps(rows[r][kx % S].add(kx / S + 16 * v));
                         }
                     }
                     for c in 0..C {
@@ -181,25 +195,25 @@ unsafe fn fwd_tile<const R: usize, const V: usize, const C: usize, const S: usiz
 }
 
 macro_rules! fwd_c {
-    ($r:literal, $v:literal, $c:expr, $s:literal, $($a:expr),*) => {
+    ($r:literal, $v:literal, $c:expr, $s:literal, $kw:literal, $($a:expr),*) => {
         match $c {
-            6 => fwd_tile::<$r, $v, 6, $s>($($a),*),
-            4 => fwd_tile::<$r, $v, 4, $s>($($a),*),
-            2 => fwd_tile::<$r, $v, 2, $s>($($a),*),
-            _ => fwd_tile::<$r, $v, 1, $s>($($a),*),
+            6 => fwd_tile::<$r, $v, 6, $s, $kw>($($a),*),
+            4 => fwd_tile::<$r, $v, 4, $s, $kw>($($a),*),
+            2 => fwd_tile::<$r, $v, 2, $s, $kw>($($a),*),
+            _ => fwd_tile::<$r, $v, 1, $s, $kw>($($a),*),
         }
     };
 }
 
 macro_rules! fwd_rv {
-    ($r:expr, $v:expr, $c:expr, $s:literal, $($a:expr),*) => {
+    ($r:expr, $v:expr, $c:expr, $s:literal, $kw:literal, $($a:expr),*) => {
         match ($r, $v) {
-            (2, 2) => fwd_c!(2, 2, $c, $s, $($a),*),
-            (1, 2) => fwd_c!(1, 2, $c, $s, $($a),*),
-            (4, 1) => fwd_c!(4, 1, $c, $s, $($a),*),
-            (3, 1) => fwd_c!(3, 1, $c, $s, $($a),*),
-            (2, 1) => fwd_c!(2, 1, $c, $s, $($a),*),
-            _ => fwd_c!(1, 1, $c, $s, $($a),*),
+            (2, 2) => fwd_c!(2, 2, $c, $s, $kw, $($a),*),
+            (1, 2) => fwd_c!(1, 2, $c, $s, $kw, $($a),*),
+            (4, 1) => fwd_c!(4, 1, $c, $s, $kw, $($a),*),
+            (3, 1) => fwd_c!(3, 1, $c, $s, $kw, $($a),*),
+            (2, 1) => fwd_c!(2, 1, $c, $s, $kw, $($a),*),
+            _ => fwd_c!(1, 1, $c, $s, $kw, $($a),*),
         }
     };
 }
@@ -258,9 +272,13 @@ pub(super) unsafe fn forward_image(
                     // SAFETY: the tile lies inside the output; see `fwd_tile`.
                     unsafe {
                         if g.stride == 2 {
-                            fwd_rv!(r, v, c, 2, xp, g, oy, ox0, co, wb, &bb, relu, ob);
+                            if g.kw == 7 {
+                                fwd_rv!(r, v, c, 2, 7, xp, g, oy, ox0, co, wb, &bb, relu, ob);
+                            } else {
+                                fwd_rv!(r, v, c, 2, 0, xp, g, oy, ox0, co, wb, &bb, relu, ob);
+                            }
                         } else {
-                            fwd_rv!(r, v, c, 1, xp, g, oy, ox0, co, wb, &bb, relu, ob);
+                            fwd_rv!(r, v, c, 1, 0, xp, g, oy, ox0, co, wb, &bb, relu, ob);
                         }
                     }
                 }

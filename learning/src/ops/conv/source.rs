@@ -56,7 +56,11 @@ impl ByteMap {
             let b = b as f32;
             corrected_quotient(b, divisor, r).to_bits() == (b / divisor).to_bits()
         });
-        Self { divisor, offset, recip: exact.then_some(r) }
+        Self {
+            divisor,
+            offset,
+            recip: exact.then_some(r),
+        }
     }
 }
 
