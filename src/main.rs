@@ -8,6 +8,7 @@ mod forecast_cmd;
 mod params_cmd;
 mod protocol_cmd;
 mod sim_cmd;
+mod stress_cmd;
 mod train_actor;
 mod train_cmd;
 mod train_reactive;
@@ -46,6 +47,9 @@ enum Command {
     Params(params_cmd::ParamsArgs),
     /// Benchmarks that print JSON objects of rates and ratios.
     Bench(bench::BenchArgs),
+    /// Tactile residual stress test: empirical normal-force errors injected into every
+    /// tactile consumer, stressed vs clean (also writes a synthetic residual bank).
+    Stress(stress_cmd::StressArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -61,5 +65,6 @@ fn main() -> anyhow::Result<()> {
         Command::Forecast(args) => forecast_cmd::run(args),
         Command::Params(args) => params_cmd::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Stress(args) => stress_cmd::run(args),
     }
 }

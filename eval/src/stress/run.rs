@@ -57,6 +57,14 @@ pub enum StressError {
     /// The simulator could not be built.
     #[error("could not build the simulator: {0}")]
     Sim(String),
+    /// A method's policy could not be built (e.g. its checkpoint failed to load).
+    #[error("could not build the policy of `{method}`: {message}")]
+    Policy {
+        /// Method.
+        method: String,
+        /// Cause.
+        message: String,
+    },
     /// A file could not be read or written.
     #[error("{}: {message}", path.display())]
     Io {
@@ -140,21 +148,26 @@ pub struct StressRecord {
     pub stress: StressInfo,
 }
 
-/// Resolves method names one by one through [`methods::resolve`], reporting *every*
-/// unavailable name at once.
-pub fn resolve_methods(names: &[String]) -> Result<Vec<Method>, StressError> {
-    let (mut ok, mut missing, mut details) = (Vec::new(), Vec::new(), Vec::new());
-    for (i, n) in names.iter().enumerate() {
-        if names[..i].contains(n) {
-            return Err(StressError::Pairing(format!(
-                "method `{n}` is listed twice"
-            )));
-        }
-        match methods::resolve(n) {
-            Ok(mut m) if m.len() == 1 => ok.push(m.remove(0)),
-            Ok(_) => {
-                missing.push(n.clone());
-                details.push(format!("  {n}: does not name one method"));
+/// Resolves method names one by one through [`methods::resolve_with`] (learned methods
+/// load from `models`), reporting *every* unavailable name at once. A group name expands to
+/// its seed policies, as in `vtlift eval`.
+pub fn resolve_methods(
+    names: &[String],
+    models: Option<&Path>,
+) -> Result<Vec<Method>, StressError> {
+    let (mut ok, mut missing, mut details) = (Vec::<Method>::new(), Vec::new(), Vec::new());
+    for n in names {
+        match methods::resolve_with(n, models) {
+            Ok(ms) => {
+                for m in ms {
+                    if ok.iter().any(|o| o.name == m.name) {
+                        return Err(StressError::Pairing(format!(
+                            "method `{}` is listed twice",
+                            m.name
+                        )));
+                    }
+                    ok.push(m);
+                }
             }
             Err(e) => {
                 missing.push(n.clone());
@@ -257,7 +270,10 @@ pub fn run_stressed(
                 |env, &(mi, ci)| {
                     let env = env.as_mut().map_err(|e| StressError::Sim(e.clone()))?;
                     let (m, c) = (&methods[mi], &conditions[ci]);
-                    let mut policy = m.policy().map_err(StressError::Sim)?;
+                    let mut policy = m.policy().map_err(|message| StressError::Policy {
+                        method: m.name.clone(),
+                        message,
+                    })?;
                     let mut injector = ResidualInjector::new(&blocks[ci]);
                     let ep = run_episode(
                         env,
