@@ -2,6 +2,7 @@
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod branches_cmd;
 mod demo;
 mod diff_cmd;
 mod forecast_cmd;
@@ -45,6 +46,8 @@ enum Command {
     Forecast(forecast_cmd::ForecastArgs),
     /// Parameter counts of every network.
     Params(params_cmd::ParamsArgs),
+    /// Executed alternative-action branches: action-effect accuracy (study Figure 2).
+    Branches(branches_cmd::BranchesArgs),
     /// Benchmarks that print JSON objects of rates and ratios.
     Bench(bench::BenchArgs),
     /// Tactile residual stress test: empirical normal-force errors injected into every
@@ -64,6 +67,7 @@ fn main() -> anyhow::Result<()> {
         Command::Train(args) => train_cmd::run(args),
         Command::Forecast(args) => forecast_cmd::run(args),
         Command::Params(args) => params_cmd::run(args),
+        Command::Branches(args) => branches_cmd::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Stress(args) => stress_cmd::run(args),
     }

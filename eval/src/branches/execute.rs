@@ -1,0 +1,295 @@
+//! Executing the branches: per condition one reference prefix, then for every prefix
+//! length and candidate an independent fresh replay followed by the candidate's five actions.
+//!
+//! Work is spread over a rayon pool (one simulator per worker); every branch is computed
+//! from its own reset, so results do not depend on the number of threads or their order.
+use super::candidates::{candidate_grid, distinct_count, Candidate, BRANCH_STEPS, N_CANDIDATES};
+use super::error::{BranchError, Result};
+use super::replay::{reference_prefix, replay_verified, ReferencePrefix, REPLAY_TOLERANCE};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use vtlift_sim::backend::BackendKind;
+use vtlift_sim::condition::Condition;
+use vtlift_sim::env::{LiftEnv, Observation};
+use vtlift_sim::policy::Frame;
+use vtlift_sim::protocol::HISTORY;
+
+/// The study's branch steps: prefix lengths (actions replayed before the branch).
+pub const STUDY_PREFIXES: [usize; 3] = [44, 78, 112];
+
+/// How to execute the branches.
+#[derive(Clone, Debug)]
+pub struct ExecConfig {
+    /// Prefix lengths (each in 44..=130, so the five branch actions stay in the intervention).
+    pub prefixes: Vec<usize>,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// Physics engine.
+    pub backend: BackendKind,
+    /// Numeric replay tolerance (the study's 1e-7).
+    pub tolerance: f64,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+impl Default for ExecConfig {
+    fn default() -> Self {
+        ExecConfig {
+            prefixes: STUDY_PREFIXES.to_vec(),
+            threads: 0,
+            backend: BackendKind::Rapier,
+            tolerance: REPLAY_TOLERANCE,
+            progress: false,
+        }
+    }
+}
+
+/// One prefix state: a condition after `prefix` common actions, and its candidate grid.
+#[derive(Clone, Debug)]
+pub struct BranchState {
+    /// Index of the condition (environment) in the run's condition list.
+    pub env: usize,
+    /// The condition.
+    pub condition: Condition,
+    /// Prefix length = zero-based action index of the branch's first action.
+    pub prefix: usize,
+    /// The prefix policy's action at the branch step.
+    pub base: [f64; 7],
+    /// The nine candidates around it.
+    pub grid: [Candidate; N_CANDIDATES],
+    /// The last three pre-branch observations' policy frames (obs\[prefix − 2..=prefix\],
+    /// oldest first, with RGB).
+    pub frames: Vec<Frame>,
+    /// obs\[prefix\] (with RGB): the branch's starting observation.
+    pub current: Observation,
+    /// Largest per-finger substep normal peak over obs\[0..=prefix\] (N).
+    pub prebranch_peak: f64,
+}
+
+impl BranchState {
+    /// Whether the prefix itself already exceeded `budget` (such states are left out of the
+    /// selection metrics).
+    pub fn prebranch_violation(&self, budget: f64) -> bool {
+        self.prebranch_peak > budget
+    }
+}
+
+/// What one executed branch produced: the five observations after its actions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExecutedBranch {
+    /// Index of its state in [`BranchData::states`].
+    pub state: usize,
+    /// Candidate index 0..9.
+    pub candidate: usize,
+    /// Per-step, per-finger substep normal peak over each branch action (N).
+    pub peaks: [[f64; 2]; BRANCH_STEPS],
+    /// Endpoint tactile reading after each branch action (N; six channels).
+    pub tactile: [[f64; 6]; BRANCH_STEPS],
+    /// Box height above its initial centre after each branch action (m).
+    pub heights: [f64; BRANCH_STEPS],
+    /// Largest absolute numeric prefix-replay difference (0 when bit-identical).
+    pub replay_max_abs_difference: f64,
+    /// Observations compared during the prefix replay.
+    pub replay_compared: usize,
+}
+
+impl ExecutedBranch {
+    /// Endpoint normals (N) per step and finger: tactile channels 0 and 3.
+    pub fn normals(&self) -> [[f64; 2]; BRANCH_STEPS] {
+        self.tactile.map(|t| [t[0], t[3]])
+    }
+
+    /// Largest peak over the five steps and both fingers (N).
+    pub fn worst_peak(&self) -> f64 {
+        self.peaks
+            .iter()
+            .flatten()
+            .fold(f64::NEG_INFINITY, |m, &p| m.max(p))
+    }
+}
+
+/// Every state and executed branch of a run (branches state-major, candidates in order).
+#[derive(Clone, Debug)]
+pub struct BranchData {
+    /// The conditions, in run order.
+    pub conditions: Vec<Condition>,
+    /// Prefix states, condition-major then prefix.
+    pub states: Vec<BranchState>,
+    /// Branches, `states.len() × 9`, state-major.
+    pub branches: Vec<ExecutedBranch>,
+}
+
+impl BranchData {
+    /// The nine branches of state `s`.
+    pub fn branches_of(&self, s: usize) -> &[ExecutedBranch] {
+        &self.branches[s * N_CANDIDATES..(s + 1) * N_CANDIDATES]
+    }
+
+    /// Distinct state–action branches after clipping duplicates.
+    pub fn distinct_branches(&self) -> usize {
+        self.states.iter().map(|s| distinct_count(&s.grid)).sum()
+    }
+}
+
+fn bar(n: usize, on: bool, what: &str) -> ProgressBar {
+    let b = if on {
+        ProgressBar::new(n as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    b.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len}, {elapsed} elapsed, ETA {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    b.set_prefix(what.to_string());
+    b
+}
+
+fn new_env(kind: BackendKind) -> std::result::Result<LiftEnv, String> {
+    LiftEnv::new(kind, true).map_err(|e| e.to_string())
+}
+
+fn env_or_err<'a>(
+    env: &'a mut std::result::Result<LiftEnv, String>,
+    c: &Condition,
+) -> Result<&'a mut LiftEnv> {
+    env.as_mut().map_err(|e| {
+        BranchError::Config(format!(
+            "could not build the simulator for {}: {e}",
+            c.episode_id
+        ))
+    })
+}
+
+/// Builds the state of prefix `prefix` from its reference.
+fn state_of(env: usize, r: &ReferencePrefix, prefix: usize) -> Result<BranchState> {
+    let base = r
+        .base(prefix)
+        .ok_or_else(|| BranchError::Config(format!("no base action recorded at step {prefix}")))?;
+    let current = r.observations[prefix].clone();
+    let frames = (prefix + 1 - HISTORY..=prefix)
+        .map(|i| Frame::from_view(&r.observations[i].policy_view()))
+        .collect();
+    let prebranch_peak = r.observations[..=prefix]
+        .iter()
+        .flat_map(|o| o.substep_normal_peak)
+        .fold(0.0f64, f64::max);
+    Ok(BranchState {
+        env,
+        condition: r.condition.clone(),
+        prefix,
+        base,
+        grid: candidate_grid(base[2], base[6]),
+        frames,
+        current,
+        prebranch_peak,
+    })
+}
+
+/// Executes one branch: fresh reset, verified replay of `prefix` reference actions, then the
+/// candidate's action for five steps.
+pub fn execute_branch(
+    env: &mut LiftEnv,
+    reference: &ReferencePrefix,
+    prefix: usize,
+    candidate: &Candidate,
+    tol: f64,
+) -> Result<ExecutedBranch> {
+    let c = &reference.condition;
+    let replay = replay_verified(env, c, &reference.actions[..prefix], reference, prefix, tol)?;
+    env.set_render(false);
+    let mut obs = replay.last;
+    let mut out = ExecutedBranch {
+        state: 0,
+        candidate: candidate.index,
+        peaks: [[0.0; 2]; BRANCH_STEPS],
+        tactile: [[0.0; 6]; BRANCH_STEPS],
+        heights: [0.0; BRANCH_STEPS],
+        replay_max_abs_difference: replay.max_abs_difference,
+        replay_compared: replay.compared,
+    };
+    for k in 0..BRANCH_STEPS {
+        let _ = env.script_action(&obs);
+        obs = env
+            .step(&candidate.action)
+            .map_err(|source| BranchError::Sim {
+                episode_id: c.episode_id.clone(),
+                source,
+            })?;
+        out.peaks[k] = obs.substep_normal_peak;
+        out.tactile[k] = obs.tactile;
+        out.heights[k] = obs.height;
+    }
+    Ok(out)
+}
+
+/// Runs the references and all `conditions × prefixes × 9` branches.
+pub fn execute_all(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchData> {
+    if conditions.is_empty() {
+        return Err(BranchError::Config("no conditions".into()));
+    }
+    let max_prefix = *cfg
+        .prefixes
+        .iter()
+        .max()
+        .ok_or_else(|| BranchError::Config("no prefix lengths".into()))?;
+    if let Some(p) = cfg.prefixes.iter().find(|&&p| !(44..=130).contains(&p)) {
+        return Err(BranchError::Config(format!(
+            "prefix {p}: branches start at 44..=130 so that all five actions are method-controlled"
+        )));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(cfg.threads)
+        .build()
+        .map_err(|e| BranchError::Config(format!("thread pool: {e}")))?;
+    pool.install(|| {
+        let b = bar(conditions.len(), cfg.progress, "reference prefixes");
+        let refs: Vec<ReferencePrefix> = conditions
+            .par_iter()
+            .map_init(
+                || new_env(cfg.backend),
+                |env, c| {
+                    let env = env_or_err(env, c)?;
+                    let r = reference_prefix(env, c, max_prefix, &cfg.prefixes)?;
+                    b.inc(1);
+                    Ok(r)
+                },
+            )
+            .collect::<Result<_>>()?;
+        b.finish_and_clear();
+        let mut states = Vec::new();
+        for (e, r) in refs.iter().enumerate() {
+            for &p in &cfg.prefixes {
+                states.push(state_of(e, r, p)?);
+            }
+        }
+        let jobs: Vec<(usize, usize)> = (0..states.len())
+            .flat_map(|s| (0..N_CANDIDATES).map(move |k| (s, k)))
+            .collect();
+        let b = bar(jobs.len(), cfg.progress, "branches");
+        let branches: Vec<ExecutedBranch> = jobs
+            .par_iter()
+            .map_init(
+                || new_env(cfg.backend),
+                |env, &(s, k)| {
+                    let st = &states[s];
+                    let env = env_or_err(env, &st.condition)?;
+                    let mut x =
+                        execute_branch(env, &refs[st.env], st.prefix, &st.grid[k], cfg.tolerance)?;
+                    x.state = s;
+                    b.inc(1);
+                    Ok(x)
+                },
+            )
+            .collect::<Result<_>>()?;
+        b.finish_and_clear();
+        Ok(BranchData {
+            conditions: conditions.to_vec(),
+            states,
+            branches,
+        })
+    })
+}

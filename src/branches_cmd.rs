@@ -1,0 +1,64 @@
+//! `vtlift branches`: the executed alternative-action diagnostic (study §V-C, Figure 2).
+use anyhow::{Context, Result};
+use clap::Args;
+use std::path::PathBuf;
+use vtlift_eval::branches::{self, ExecConfig};
+
+#[derive(Args)]
+pub struct BranchesArgs {
+    /// Output directory (branches.csv, summary.json, figure2.svg, figure2_height.svg,
+    /// comparison.md).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Directory of trained world models (each sub-directory with a model.json); without
+    /// it only the persistence predictors run.
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Condition set (see `vtlift eval --help`); the study uses its 12 branch environments.
+    #[arg(long, default_value = "study-branch")]
+    pub conditions: String,
+    /// Comma-separated prefix lengths (branch steps).
+    #[arg(long, default_value = "44,78,112")]
+    pub prefixes: String,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn run(a: BranchesArgs) -> Result<()> {
+    let conditions = vtlift_eval::conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
+    let prefixes = a
+        .prefixes
+        .split(',')
+        .map(|s| s.trim().parse::<usize>())
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .with_context(|| format!("--prefixes `{}`", a.prefixes))?;
+    let mut predictors = branches::persistence_predictors();
+    if let Some(dir) = &a.models {
+        predictors.extend(branches::world_model_predictors(dir)?);
+    }
+    let cfg = ExecConfig {
+        prefixes,
+        threads: a.threads,
+        progress: !a.quiet,
+        ..ExecConfig::default()
+    };
+    let t0 = std::time::Instant::now();
+    let summary = branches::run_branches(&conditions, &cfg, &predictors, &a.out)?;
+    eprintln!(
+        "{} branches ({} distinct) on {} conditions in {:.1} s; outputs in {}",
+        summary.branches,
+        summary.distinct_branches,
+        summary.conditions,
+        t0.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    println!(
+        "{}",
+        std::fs::read_to_string(a.out.join("comparison.md")).unwrap_or_default()
+    );
+    Ok(())
+}
