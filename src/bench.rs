@@ -54,6 +54,29 @@ enum BenchWhat {
     },
 }
 
+/// CPU seconds this process has used (user + system), from /proc/self/stat; `None` elsewhere.
+/// Rates per CPU-second stay meaningful when other processes share the cores.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let after = stat.rsplit_once(')')?.1;
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Runs `f`, returning its wall and CPU seconds.
+fn timed<T>(f: impl FnOnce() -> Result<T>) -> Result<(T, f64, Option<f64>)> {
+    let c0 = cpu_seconds();
+    let t0 = Instant::now();
+    let out = f()?;
+    let wall = t0.elapsed().as_secs_f64();
+    let cpu = match (c0, cpu_seconds()) {
+        (Some(a), Some(b)) if b > a => Some(b - a),
+        _ => None,
+    };
+    Ok((out, wall, cpu))
+}
+
 fn engines() -> Vec<BackendKind> {
     let mut v = vec![BackendKind::Rapier];
     if cfg!(feature = "mujoco") {
@@ -72,12 +95,13 @@ fn bench_sim(kind: BackendKind, actions: usize) -> Result<Value> {
         let a = experiments::track(&sim, g, 1.0);
         sim.step_action(&a, |_| {})?;
     }
-    let t0 = Instant::now();
-    for _ in 0..actions {
-        let a = experiments::track(&sim, g, 0.5);
-        sim.step_action(&a, |_| {})?;
-    }
-    let secs = t0.elapsed().as_secs_f64();
+    let ((), secs, cpu) = timed(|| {
+        for _ in 0..actions {
+            let a = experiments::track(&sim, g, 0.5);
+            sim.step_action(&a, |_| {})?;
+        }
+        Ok(())
+    })?;
     let substeps = actions as f64 * vtlift_sim::scene::SUBSTEPS as f64;
     let contacts = sim.contacts().len();
     Ok(json!({
@@ -85,28 +109,29 @@ fn bench_sim(kind: BackendKind, actions: usize) -> Result<Value> {
         "substeps_per_s": substeps / secs,
         "actions_per_s": actions as f64 / secs,
         "us_per_substep": secs / substeps * 1e6,
+        "substeps_per_cpu_s": cpu.map(|c| substeps / c),
         "box_contacts": contacts,
     }))
 }
 
-fn bench_env(kind: BackendKind, episodes: usize) -> Result<f64> {
+/// Actions per wall second and per CPU second of whole rendered FFB episodes.
+fn bench_env(kind: BackendKind, episodes: usize) -> Result<(f64, Option<f64>)> {
     let mut env = LiftEnv::new(kind, true)?;
     let conds = vtlift_sim::condition::study_test_conditions();
-    let t0 = Instant::now();
-    for c in conds.iter().take(episodes) {
-        let mut p = policy::fixed("ffb").expect("ffb exists");
-        // `trajectory: true` keeps the camera on for every observation, as a recording run does.
-        run_episode(
-            &mut env,
-            p.as_mut(),
-            c,
-            RunOptions {
+    let ((), wall, cpu) = timed(|| {
+        for c in conds.iter().take(episodes) {
+            let mut p = policy::fixed("ffb").expect("ffb exists");
+            // `trajectory: true` keeps the camera on for every observation, as a recording run does.
+            let opts = RunOptions {
                 trajectory: true,
                 ..Default::default()
-            },
-        )?;
-    }
-    Ok((episodes * vtlift_sim::protocol::HORIZON) as f64 / t0.elapsed().as_secs_f64())
+            };
+            run_episode(&mut env, p.as_mut(), c, opts)?;
+        }
+        Ok(())
+    })?;
+    let n = (episodes * vtlift_sim::protocol::HORIZON) as f64;
+    Ok((n / wall, cpu.map(|c| n / c)))
 }
 
 pub fn run(args: BenchArgs) -> Result<()> {
@@ -143,13 +168,13 @@ pub fn run(args: BenchArgs) -> Result<()> {
         }
         BenchWhat::Env { json, episodes } => {
             let mut out = serde_json::Map::new();
-            let r = bench_env(BackendKind::Rapier, episodes)?;
+            let (r, rc) = bench_env(BackendKind::Rapier, episodes)?;
             out.insert("rapier_actions_per_s".into(), json!(r));
+            out.insert("rapier_actions_per_cpu_s".into(), json!(rc));
             if cfg!(feature = "mujoco") {
-                out.insert(
-                    "mujoco_actions_per_s".into(),
-                    json!(bench_env(BackendKind::Mujoco, episodes)?),
-                );
+                let (m, mc) = bench_env(BackendKind::Mujoco, episodes)?;
+                out.insert("mujoco_actions_per_s".into(), json!(m));
+                out.insert("mujoco_actions_per_cpu_s".into(), json!(mc));
             }
             let [lo, hi] = STUDY_PYTHON_ENV_ACTIONS_PER_S;
             out.insert(
@@ -157,6 +182,12 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 json!([lo, hi]),
             );
             out.insert("ratio_vs_study_python".into(), json!([r / hi, r / lo]));
+            if let Some(rc) = rc {
+                out.insert(
+                    "ratio_per_cpu_s_vs_study_python".into(),
+                    json!([rc / hi, rc / lo]),
+                );
+            }
             out.insert(
                 "render_frames_per_s".into(),
                 json!(vtlift_sim::render::bench_frames_per_s(500)),
