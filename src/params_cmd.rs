@@ -11,8 +11,14 @@ pub struct ParamsArgs {
 pub fn run(a: ParamsArgs) -> anyhow::Result<()> {
     let counts = vtlift_models::param_counts();
     if a.json {
-        let map: serde_json::Map<String, serde_json::Value> = counts.iter().map(|(k, v)| (k.to_string(), serde_json::json!(v))).collect();
-        println!("{}", serde_json::to_string_pretty(&serde_json::Value::Object(map))?);
+        let map: serde_json::Map<String, serde_json::Value> = counts
+            .iter()
+            .map(|(k, v)| (k.to_string(), serde_json::json!(v)))
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::Value::Object(map))?
+        );
     } else {
         for (k, v) in counts {
             println!("{k:<24} {v:>9}");

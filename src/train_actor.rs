@@ -65,7 +65,6 @@ pub fn run(a: ActorArgs) -> anyhow::Result<()> {
             splits: vec![Split::Train],
             max_per_split: config.max_episodes,
             threads: a.threads,
-            ..Default::default()
         },
     )
     .with_context(|| format!("loading recordings from {}", a.data.display()))?;
@@ -75,11 +74,6 @@ pub fn run(a: ActorArgs) -> anyhow::Result<()> {
         ds.indices(Split::Train).len(),
         t0.elapsed().as_secs_f64()
     );
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(0)
-    };
     let style = |phase: &str| {
         ProgressStyle::with_template(&format!(
             "{phase} [{{bar:30}}] {{pos}}/{{len}} updates, {{elapsed}} elapsed, ETA {{eta}}"
@@ -87,23 +81,28 @@ pub fn run(a: ActorArgs) -> anyhow::Result<()> {
         .expect("valid template")
         .progress_chars("=> ")
     };
-    let mut phase = "";
-    let mut on_progress = |p: &imagination::Progress| {
-        if p.phase != phase {
-            phase = p.phase;
-            bar.set_style(style(p.phase));
-            bar.set_length(p.total as u64);
-            bar.reset();
-        }
-        bar.set_position(p.step as u64);
-        if let Some(line) = &p.log {
-            bar.println(line);
-            if a.quiet {
-                eprintln!("{line}");
-            }
-        }
-    };
     for stage in stages {
+        let bar = if a.quiet {
+            ProgressBar::hidden()
+        } else {
+            ProgressBar::new(0)
+        };
+        let mut phase = "";
+        let mut on_progress = |p: &imagination::Progress| {
+            if p.phase != phase {
+                phase = p.phase;
+                bar.set_style(style(p.phase));
+                bar.set_length(p.total as u64);
+                bar.reset();
+            }
+            bar.set_position(p.step as u64);
+            if let Some(line) = &p.log {
+                bar.println(line);
+                if a.quiet {
+                    eprintln!("{line}");
+                }
+            }
+        };
         let opts = RunOptions {
             wm_dir: a.wm.clone(),
             out: a.out.clone(),

@@ -301,7 +301,7 @@ fn unavailable_methods_are_listed_together() {
     let e = resolve_methods(&names, None).unwrap_err();
     let s = e.to_string();
     assert!(
-        s.starts_with("2 of the requested methods are not available: no-such-a, no-such-b"),
+        s.starts_with("requested methods not available: no-such-a, no-such-b"),
         "{s}"
     );
     assert!(s.contains("--methods ffb"), "{s}");

@@ -5,7 +5,10 @@
 #![cfg_attr(not(feature = "mujoco"), allow(unused))]
 
 #[test]
-#[cfg_attr(not(feature = "mujoco"), ignore = "needs --features mujoco: eval \"$(bash scripts/get_mujoco.sh)\"")]
+#[cfg_attr(
+    not(feature = "mujoco"),
+    ignore = "needs --features mujoco: eval \"$(bash scripts/get_mujoco.sh)\""
+)]
 fn robot_model_matches_mujoco() {
     #[cfg(feature = "mujoco")]
     {
@@ -18,8 +21,13 @@ fn robot_model_matches_mujoco() {
         let robot = vtlift_sim::assets::panda();
         let model = RobotModel::new(robot.clone(), scene::robot_base());
         let mut be = MujocoBackend::new(robot).unwrap();
-        be.reset(&vtlift_sim::condition::study_test_conditions()[0]).unwrap();
-        let names: Vec<&str> = scene::ARM_JOINTS.iter().chain(scene::FINGER_JOINTS.iter()).copied().collect();
+        be.reset(&vtlift_sim::condition::study_test_conditions()[0])
+            .unwrap();
+        let names: Vec<&str> = scene::ARM_JOINTS
+            .iter()
+            .chain(scene::FINGER_JOINTS.iter())
+            .copied()
+            .collect();
         let mj = be.mj_mut().unwrap();
         let (qadr, dadr): (Vec<usize>, Vec<usize>) = names
             .iter()
@@ -54,20 +62,34 @@ fn robot_model_matches_mujoco() {
             for r in 0..9 {
                 for c in 0..9 {
                     let e = rel(m_ours[(r, c)], m_mj[dadr[r] * nv + dadr[c]], scale);
-                    assert!(e < 1e-6, "trial {trial}: M[{r},{c}] ours {} mujoco {}", m_ours[(r, c)], m_mj[dadr[r] * nv + dadr[c]]);
+                    assert!(
+                        e < 1e-6,
+                        "trial {trial}: M[{r},{c}] ours {} mujoco {}",
+                        m_ours[(r, c)],
+                        m_mj[dadr[r] * nv + dadr[c]]
+                    );
                 }
             }
 
             let p = kin.pose(site_link).translation.vector;
             let mj_p = mj.body_xpos(site_body).unwrap();
-            assert!((p - Vector3::from(mj_p)).norm() < 1e-9, "trial {trial}: grip site {p} vs {mj_p:?}");
+            assert!(
+                (p - Vector3::from(mj_p)).norm() < 1e-9,
+                "trial {trial}: grip site {p} vs {mj_p:?}"
+            );
             let j_ours = model.jacobian(&kin, site_link, &Point3::from(p));
             let (jp, jr) = mj.jac_body(site_body).unwrap();
             let scale = j_ours.amax();
             for c in 0..9 {
                 for r in 0..3 {
-                    assert!(rel(j_ours[(r, c)], jp[r * nv + dadr[c]], scale) < 1e-6, "trial {trial}: Jp[{r},{c}]");
-                    assert!(rel(j_ours[(r + 3, c)], jr[r * nv + dadr[c]], scale) < 1e-6, "trial {trial}: Jr[{r},{c}]");
+                    assert!(
+                        rel(j_ours[(r, c)], jp[r * nv + dadr[c]], scale) < 1e-6,
+                        "trial {trial}: Jp[{r},{c}]"
+                    );
+                    assert!(
+                        rel(j_ours[(r + 3, c)], jr[r * nv + dadr[c]], scale) < 1e-6,
+                        "trial {trial}: Jr[{r},{c}]"
+                    );
                 }
             }
 
@@ -75,7 +97,12 @@ fn robot_model_matches_mujoco() {
             let b_mj = mj.qfrc_bias();
             let scale = b_ours.amax();
             for d in 0..9 {
-                assert!(rel(b_ours[d], b_mj[dadr[d]], scale) < 1e-6, "trial {trial}: bias[{d}] ours {} mujoco {}", b_ours[d], b_mj[dadr[d]]);
+                assert!(
+                    rel(b_ours[d], b_mj[dadr[d]], scale) < 1e-6,
+                    "trial {trial}: bias[{d}] ours {} mujoco {}",
+                    b_ours[d],
+                    b_mj[dadr[d]]
+                );
             }
         }
     }

@@ -7,9 +7,12 @@ use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, RunOptions};
 use vtlift_sim::policy::{Policy, PolicyInput, Reply};
 
+/// One query as the spy saw it: (t, control active, history length, last proprio).
+type Query = (usize, bool, usize, [f64; 9]);
+
 #[derive(Clone, Default)]
 struct Spy {
-    log: Arc<Mutex<Vec<(usize, bool, usize, [f64; 9])>>>,
+    log: Arc<Mutex<Vec<Query>>>,
     reply: [f64; 2],
 }
 

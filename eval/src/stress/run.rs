@@ -32,7 +32,7 @@ use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions};
 #[non_exhaustive]
 pub enum StressError {
     /// Some requested methods cannot be run (yet).
-    #[error("{} of the requested methods are not available: {}\n{}\nrun the available subset with --methods {}", missing.len(), missing.join(", "), details.join("\n"), if available.is_empty() { "<list>".to_string() } else { available.join(",") })]
+    #[error("requested methods not available: {}\n{}\nrun the available subset with --methods {}", missing.join(", "), details.join("\n"), if available.is_empty() { "<list>".to_string() } else { available.join(",") })]
     Methods {
         /// The unavailable names.
         missing: Vec<String>,

@@ -172,6 +172,8 @@ fn run(
         });
     }
 
+    // The models directory must exist for the world model's sibling name to be recorded.
+    std::fs::create_dir_all(&opts.out).map_err(super::io_err(&opts.out))?;
     let mut sidecar = ActorSidecar {
         format: FORMAT.into(),
         method: name.clone(),
