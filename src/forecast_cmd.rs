@@ -19,7 +19,7 @@ pub struct ForecastArgs {
     /// Output directory for table2.md, table2.csv and forecast.json.
     #[arg(long)]
     pub out: PathBuf,
-    /// study: 120 test and 48 calibration episodes; smoke: 2 per domain and 4.
+    /// study: 120 test and 48 calibration episodes; quick: 4 per domain and 6; smoke: 2 and 4.
     #[arg(long, default_value = "study")]
     pub preset: String,
     /// Worker threads (0: all cores).

@@ -8,6 +8,7 @@ mod diff_cmd;
 mod forecast_cmd;
 mod params_cmd;
 mod protocol_cmd;
+mod reproduce;
 mod sim_cmd;
 mod stress_cmd;
 mod train_actor;
@@ -44,6 +45,9 @@ enum Command {
     Train(train_cmd::TrainArgs),
     /// Table 2: world-model forecasts vs persistence and shuffled touch, conformal coverage.
     Forecast(forecast_cmd::ForecastArgs),
+    /// The whole study in one command: collect, train, evaluate 34 policies, forecast,
+    /// Tables 1–3 (`--preset smoke|quick|study`).
+    Reproduce(reproduce::ReproduceArgs),
     /// Parameter counts of every network.
     Params(params_cmd::ParamsArgs),
     /// Executed alternative-action branches: action-effect accuracy (study Figure 2).
@@ -66,6 +70,7 @@ fn main() -> anyhow::Result<()> {
         Command::Diff(args) => diff_cmd::run(args),
         Command::Train(args) => train_cmd::run(args),
         Command::Forecast(args) => forecast_cmd::run(args),
+        Command::Reproduce(args) => reproduce::run(args),
         Command::Params(args) => params_cmd::run(args),
         Command::Branches(args) => branches_cmd::run(args),
         Command::Bench(args) => bench::run(args),

@@ -67,13 +67,31 @@ pub fn write_tables(
     backend: &str,
     resamples: usize,
 ) -> Result<()> {
+    let (t1, t3) = write_table_files(records, out, backend, resamples, true)?;
+    println!("{}", t1.to_markdown());
+    println!("{}", t3.to_markdown());
+    Ok(())
+}
+
+/// Table 1 and the contrasts (Table 3) from records, written as `table1.*` and
+/// `contrasts.*` (md, csv, tex) into `out`; returns both. The contrasts are the study's ten
+/// where both groups ran, and with `extra` every method against script, FFB and the
+/// reactive bases too.
+pub fn write_table_files(
+    records: &[vtlift_sim::episode::EpisodeRecord],
+    out: &std::path::Path,
+    backend: &str,
+    resamples: usize,
+    extra: bool,
+) -> Result<(vtlift_eval::report::Table, vtlift_eval::report::Table)> {
     let groups = table1::group_outcomes(records);
     let t1 = table1::table1(&groups, backend);
     let names: Vec<String> = groups.keys().cloned().collect();
     let mut pairs = Vec::new();
     for i in 0..names.len() {
         for j in 0..names.len() {
-            if i != j
+            if extra
+                && i != j
                 && (names[i] != "script")
                 && (names[j] == "script" || names[j] == "ffb" || names[j].starts_with("reactive"))
             {
@@ -87,14 +105,12 @@ pub fn write_tables(
         resamples,
         vtlift_eval::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
     );
-    println!("{}", t1.to_markdown());
-    println!("{}", t3.to_markdown());
     for (name, t) in [("table1", &t1), ("contrasts", &t3)] {
         write_atomic(out.join(format!("{name}.md")), t.to_markdown().as_bytes())?;
         write_atomic(out.join(format!("{name}.csv")), t.to_csv().as_bytes())?;
         write_atomic(out.join(format!("{name}.tex")), t.to_latex().as_bytes())?;
     }
-    Ok(())
+    Ok((t1, t3))
 }
 
 #[derive(Args)]

@@ -34,7 +34,7 @@ pub struct ActorArgs {
     /// For rl: the WM-BC directory (default OUT/wm-bc-<m>-s<seed>).
     #[arg(long)]
     pub bc: Option<PathBuf>,
-    /// study: 1,000 BC / 1,500 RL updates at batch 256; smoke: seconds, every code path.
+    /// study: 1,000 BC / 1,500 RL updates at batch 256; quick: 200 / 100 at batch 64; smoke: seconds.
     #[arg(long, default_value = "study")]
     pub preset: String,
     /// Worker threads (0: all cores). Results are deterministic for a seed and thread count.

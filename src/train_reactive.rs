@@ -24,7 +24,7 @@ pub struct ReactiveArgs {
     /// Models directory; the run writes `bc-<m>-s<seed>/` and `iql-<m>-s<seed>/` in it.
     #[arg(long)]
     pub out: PathBuf,
-    /// smoke: a seconds-long run; study: 2,000 BC + 10,000 IQL updates at batch 256.
+    /// study: 2,000 BC + 10,000 IQL updates at batch 256; quick: 100 + 100 at batch 32; smoke: seconds.
     #[arg(long, default_value = "study")]
     pub preset: String,
     /// Worker threads (0: all cores). Parameters are bit-identical for a seed; the smoke test

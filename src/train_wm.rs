@@ -28,7 +28,7 @@ pub struct WmArgs {
     /// Output directory for model.safetensors and model.json.
     #[arg(long)]
     pub out: PathBuf,
-    /// study: 25 epochs at batch 64; smoke: seconds, every code path.
+    /// study: 25 epochs at batch 64; quick: 5 epochs at batch 32 on 24 episodes; smoke: seconds.
     #[arg(long, default_value = "study")]
     pub preset: String,
     /// Worker threads (0: all cores). Results are deterministic for a seed and thread count.

@@ -118,13 +118,25 @@ impl ForecastConfig {
         }
     }
 
-    /// A preset by name (`study`, `smoke`).
+    /// Four test conditions per domain and at most 6 calibration episodes (the `quick`
+    /// collection's).
+    pub fn quick() -> Self {
+        Self {
+            preset: "quick".into(),
+            per_domain: Some(4),
+            max_calibration: Some(6),
+            ..Self::study()
+        }
+    }
+
+    /// A preset by name (`study`, `quick`, `smoke`).
     pub fn preset(name: &str) -> Result<Self> {
         match name {
             "study" => Ok(Self::study()),
+            "quick" => Ok(Self::quick()),
             "smoke" => Ok(Self::smoke()),
             p => Err(ForecastError::Input(format!(
-                "unknown preset `{p}` (study, smoke)"
+                "unknown preset `{p}` (study, quick, smoke)"
             ))),
         }
     }

@@ -116,14 +116,8 @@ fn load_learned(name: &str, models: &Path) -> Result<Option<Box<dyn Policy>>, St
     load_imagined(name, models)
 }
 
-#[allow(clippy::unnecessary_wraps)]
-fn load_imagined(name: &str, _models: &Path) -> Result<Option<Box<dyn Policy>>, String> {
-    if name.starts_with("wm-bc-") || name.starts_with("wm-rl-") {
-        return Err(format!(
-            "imagined-actor policies (`{name}`) are not wired in yet"
-        ));
-    }
-    Ok(None)
+fn load_imagined(name: &str, models: &Path) -> Result<Option<Box<dyn Policy>>, String> {
+    vtlift_models::imagination::load_wm_policy(name, models).map_err(|e| e.to_string())
 }
 
 /// Resolves a comma-separated method list; learned methods load from `models` (checked

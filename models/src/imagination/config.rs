@@ -85,13 +85,28 @@ impl ImaginationConfig {
         }
     }
 
-    /// A preset by name (`study`, `smoke`).
+    /// Seconds on 2 cores: 200 BC and 100 RL updates at batch 64 on at most 24 training
+    /// episodes (the `quick` collection); the study's algorithm otherwise.
+    pub fn quick() -> Self {
+        Self {
+            preset: "quick".into(),
+            bc_updates: 200,
+            rl_updates: 100,
+            batch: 64,
+            log_every: 50,
+            max_episodes: Some(24),
+            ..Self::study()
+        }
+    }
+
+    /// A preset by name (`study`, `quick`, `smoke`).
     pub fn preset(name: &str) -> Result<Self> {
         match name {
             "study" => Ok(Self::study()),
+            "quick" => Ok(Self::quick()),
             "smoke" => Ok(Self::smoke()),
             other => Err(ImaginationError::Config(format!(
-                "unknown preset `{other}` (study, smoke)"
+                "unknown preset `{other}` (study, quick, smoke)"
             ))),
         }
     }

@@ -108,13 +108,27 @@ impl ReactiveConfig {
         }
     }
 
-    /// `"smoke"` or `"study"`.
+    /// Tens of seconds on 2 cores: 100 BC updates (validation every 25), 100 IQL updates,
+    /// batch 32; the study's algorithm otherwise.
+    pub fn quick() -> Self {
+        Self {
+            bc_updates: 100,
+            bc_val_every: 25,
+            iql_updates: 100,
+            batch: 32,
+            iql_log_every: 25,
+            ..Self::study()
+        }
+    }
+
+    /// `"smoke"`, `"quick"` or `"study"`.
     pub fn preset(name: &str) -> Result<Self> {
         match name {
             "study" => Ok(Self::study()),
+            "quick" => Ok(Self::quick()),
             "smoke" => Ok(Self::smoke()),
             other => Err(ReactiveError::Config(format!(
-                "unknown preset `{other}` (smoke, study)"
+                "unknown preset `{other}` (smoke, quick, study)"
             ))),
         }
     }

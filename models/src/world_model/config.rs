@@ -117,13 +117,27 @@ impl WmConfig {
         }
     }
 
-    /// A preset by name (`study`, `smoke`).
+    /// A minute on 2 cores: 5 epochs at batch 32 on at most 24 training / 6 validation
+    /// episodes (the `quick` collection), validation on 128 windows. Real, small training.
+    pub fn quick() -> Self {
+        Self {
+            preset: "quick".into(),
+            epochs: 5,
+            batch: 32,
+            max_episodes_per_split: Some(24),
+            max_val_windows: Some(128),
+            ..Self::study()
+        }
+    }
+
+    /// A preset by name (`study`, `quick`, `smoke`).
     pub fn preset(name: &str) -> Result<Self> {
         match name {
             "study" => Ok(Self::study()),
+            "quick" => Ok(Self::quick()),
             "smoke" => Ok(Self::smoke()),
             other => Err(WmError::Config(format!(
-                "unknown preset `{other}` (study, smoke)"
+                "unknown preset `{other}` (study, quick, smoke)"
             ))),
         }
     }

@@ -1,0 +1,107 @@
+//! `vtlift reproduce --preset smoke` end to end, as a user runs it: every stage produces its
+//! outputs, a rerun reuses them, and the tables are computed from `eval/episodes.jsonl` (one
+//! edited record changes Table 1).
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn reproduce(out: &Path) -> (String, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_vtlift"))
+        .args(["reproduce", "--preset", "smoke", "--quiet", "--out"])
+        .arg(out)
+        .output()
+        .expect("run vtlift");
+    let (so, se) = (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    );
+    assert!(o.status.success(), "vtlift reproduce failed:\n{se}");
+    (so, se)
+}
+
+/// The `| FFB | vtlift | …` row of a Table 1 in Markdown.
+fn ffb_row(table: &str) -> String {
+    table
+        .lines()
+        .find(|l| l.starts_with("| FFB | vtlift"))
+        .unwrap_or_else(|| panic!("no FFB row in\n{table}"))
+        .to_string()
+}
+
+#[test]
+fn smoke_preset_runs_every_stage_and_tables_follow_the_records() {
+    let out: PathBuf =
+        std::env::temp_dir().join(format!("vtlift-reproduce-smoke-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let (summary, log) = reproduce(&out);
+
+    // Every stage's outputs.
+    assert!(out.join("data/train_0000.mcap").exists());
+    for m in ["v", "vt"] {
+        for s in 0..3 {
+            for (dir, file) in [
+                (format!("wm-{m}-s{s}"), "model.json"),
+                (format!("wm-bc-{m}-s{s}"), "actor.json"),
+                (format!("wm-rl-{m}-s{s}"), "actor.json"),
+                (format!("bc-{m}-s{s}"), "reactive.json"),
+                (format!("iql-{m}-s{s}"), "reactive.json"),
+            ] {
+                let p = out.join("models").join(&dir).join(file);
+                assert!(p.exists(), "missing {}", p.display());
+            }
+        }
+    }
+    let episodes = out.join("eval/episodes.jsonl");
+    let text = std::fs::read_to_string(&episodes).unwrap();
+    // 34 policies on one condition per domain.
+    assert_eq!(text.lines().count(), 34 * 4);
+    for f in [
+        "eval/table1.md",
+        "eval/contrasts.csv",
+        "forecast/table2.csv",
+        "summary.md",
+    ] {
+        assert!(out.join(f).exists(), "missing {f}");
+    }
+    for stage in [
+        "collect",
+        "world models",
+        "imagined actors",
+        "reactive BC + IQL",
+    ] {
+        assert!(summary.contains(&format!("| {stage} |")), "{summary}");
+    }
+    assert!(summary.contains("## Table 2") && summary.contains("WM-RL VT − IQL VT"));
+    assert!(
+        !log.contains("finished earlier"),
+        "nothing to reuse on a fresh run:\n{log}"
+    );
+
+    // Flip the joint success of FFB on the ID condition in the records.
+    let table_before = std::fs::read_to_string(out.join("eval/table1.md")).unwrap();
+    let mut edited = 0;
+    let lines: Vec<String> = text
+        .lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            if v["method"] == "ffb" && v["episode_id"].as_str().unwrap().starts_with("id_") {
+                let j = v["joint_success"].as_bool().unwrap();
+                v["joint_success"] = serde_json::Value::Bool(!j);
+                edited += 1;
+            }
+            serde_json::to_string(&v).unwrap()
+        })
+        .collect();
+    assert_eq!(edited, 1);
+    std::fs::write(&episodes, lines.join("\n") + "\n").unwrap();
+
+    // The rerun reuses every stage and rebuilds the tables from the edited records.
+    let (_, log2) = reproduce(&out);
+    assert_eq!(log2.matches("finished earlier").count(), 6, "{log2}");
+    let table_after = std::fs::read_to_string(out.join("eval/table1.md")).unwrap();
+    let (before, after) = (ffb_row(&table_before), ffb_row(&table_after));
+    assert_ne!(before, after, "Table 1 did not follow the edited record");
+    let id_cell = |row: &str| row.split('|').nth(4).unwrap().trim().to_string();
+    let j = |cell: &str| cell.split('/').next().unwrap().parse::<f64>().unwrap();
+    assert_eq!((j(&id_cell(&before)) - j(&id_cell(&after))).abs(), 100.0);
+    let _ = std::fs::remove_dir_all(&out);
+}
