@@ -148,7 +148,7 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
         .into_iter()
         .find(|c| c.domain == domain && c.index == a.index)
         .with_context(|| format!("no study condition {}:{}", a.domain, a.index))?;
-    let m = methods::resolve(&a.method)?
+    let m = methods::resolve_with(&a.method, a.models.as_deref())?
         .pop()
         .context("no method given")?;
     let mut env = LiftEnv::new(backend(&a.backend)?, false)?;
