@@ -105,7 +105,8 @@ pub fn write_table_files(
         resamples,
         vtlift_eval::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
     );
-    for (name, t) in [("table1", &t1), ("contrasts", &t3)] {
+    let seeds = table1::seed_table(records);
+    for (name, t) in [("table1", &t1), ("contrasts", &t3), ("seeds", &seeds)] {
         write_atomic(out.join(format!("{name}.md")), t.to_markdown().as_bytes())?;
         write_atomic(out.join(format!("{name}.csv")), t.to_csv().as_bytes())?;
         write_atomic(out.join(format!("{name}.tex")), t.to_latex().as_bytes())?;

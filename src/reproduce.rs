@@ -391,6 +391,7 @@ fn summary_markdown(
     for (title, path) in [
         ("Table 1", eval_dir.join("table1.md")),
         ("Table 3", eval_dir.join("contrasts.md")),
+        ("Training-seed variation", eval_dir.join("seeds.md")),
         ("Table 2", forecast_dir.join("table2.md")),
     ] {
         let body = std::fs::read_to_string(&path)
