@@ -14,12 +14,11 @@ use std::path::Path;
 
 use vtlift_learning::{Graph, Par, ParamStore};
 use vtlift_sim::policy::{Policy, PolicyInput, Reply};
-use vtlift_sim::SimError;
 
 use super::checkpoint::{load_actor_dir, method_dir_name, Stage};
 use super::{ImaginationError, Result};
 use crate::nets::{WmActor, WorldModel};
-use crate::reactive::{stack_frames, ObsBatch};
+use crate::reactive::{bounded_action, network_reply, ObsBatch};
 use crate::world_model::Modality;
 
 /// Parses `wm-<bc|rl>-<v|vt>[-s<k>]` into (stage, modality, seed; 0 without a suffix).
@@ -101,16 +100,10 @@ impl WmPolicy {
             .wm
             .encode(&g, &self.wm_ps, &obs.rgb, &obs.tactile, &obs.proprio, None)?;
         let d = self.actor.forward(&self.actor_ps, z)?.to_vec();
-        if d.len() < 2 || !d[..2].iter().all(|v| v.is_finite()) {
-            return Err(ImaginationError::NonFinite {
-                what: "policy action",
-                step: 0,
-            });
-        }
-        Ok([
-            (d[0] as f64).clamp(-1.0, 1.0),
-            (d[1] as f64).clamp(-1.0, 1.0),
-        ])
+        bounded_action(&d).ok_or(ImaginationError::NonFinite {
+            what: "policy action",
+            step: 0,
+        })
     }
 }
 
@@ -124,28 +117,8 @@ impl Policy for WmPolicy {
     }
 
     fn act(&mut self, input: &PolicyInput<'_>) -> vtlift_sim::Result<Reply> {
-        if !input.control_active {
-            return Ok(Reply::default());
-        }
-        let err = |message: String| SimError::Data {
-            origin: format!("policy `{}` at t = {}", self.name, input.t),
-            message,
-        };
-        let frames = input
-            .history
-            .frames()
-            .map(|f| {
-                f.rgb
-                    .as_deref()
-                    .map(|rgb| (rgb, &f.tactile, &f.proprio))
-                    .ok_or_else(|| err("a history frame has no image".into()))
-            })
-            .collect::<vtlift_sim::Result<Vec<_>>>()?;
-        let obs = stack_frames(&frames).map_err(|e| err(e.to_string()))?;
-        let action = self.action(&obs).map_err(|e| err(e.to_string()))?;
-        Ok(Reply {
-            action,
-            ..Reply::default()
+        network_reply(&self.name, input, |obs| {
+            self.action(obs).map_err(|e| e.to_string())
         })
     }
 }

@@ -63,7 +63,8 @@ pub use learner::{
     ValueModel,
 };
 pub use policy::{
-    load_reactive, load_reactive_policy, method_dir, parse_method, Algo, ReactivePolicy,
+    bounded_action, load_reactive, load_reactive_policy, method_dir, network_reply, parse_method,
+    Algo, ReactivePolicy,
 };
 pub use train::{method_dir_name, train_reactive, Progress, RunSummary, SIDECAR};
 

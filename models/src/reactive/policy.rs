@@ -133,17 +133,10 @@ impl ReactivePolicy {
         let a = self
             .actor
             .act(&g, &self.ps, &obs.rgb, &obs.tactile, &obs.proprio)?;
-        let d = a.data();
-        if d.len() < 2 || !d[..2].iter().all(|v| v.is_finite()) {
-            return Err(ReactiveError::NonFinite {
-                what: "policy action",
-                step: 0,
-            });
-        }
-        Ok([
-            (d[0] as f64).clamp(-1.0, 1.0),
-            (d[1] as f64).clamp(-1.0, 1.0),
-        ])
+        bounded_action(a.data()).ok_or(ReactiveError::NonFinite {
+            what: "policy action",
+            step: 0,
+        })
     }
 }
 
@@ -157,31 +150,53 @@ impl Policy for ReactivePolicy {
     }
 
     fn act(&mut self, input: &PolicyInput<'_>) -> vtlift_sim::Result<Reply> {
-        if !input.control_active {
-            // Warm-up replies are ignored by the protocol; the history is kept by the caller.
-            return Ok(Reply::default());
-        }
-        let err = |message: String| SimError::Data {
-            origin: format!("policy `{}` at t = {}", self.name, input.t),
-            message,
-        };
-        let frames = input
-            .history
-            .frames()
-            .map(|f| {
-                f.rgb
-                    .as_deref()
-                    .map(|rgb| (rgb, &f.tactile, &f.proprio))
-                    .ok_or_else(|| err("a history frame has no image".into()))
-            })
-            .collect::<vtlift_sim::Result<Vec<_>>>()?;
-        let obs = stack_frames(&frames).map_err(|e| err(e.to_string()))?;
-        let action = self.action(&obs).map_err(|e| err(e.to_string()))?;
-        Ok(Reply {
-            action,
-            ..Reply::default()
+        // Warm-up replies are ignored by the protocol; the history is kept by the caller.
+        network_reply(&self.name, input, |obs| {
+            self.action(obs).map_err(|e| e.to_string())
         })
     }
+}
+
+/// The reply of a network policy: the default while the protocol is warming up, otherwise
+/// `action` on the stacked 3-frame history. Errors name the policy and the step.
+pub fn network_reply(
+    name: &str,
+    input: &PolicyInput<'_>,
+    action: impl FnOnce(&ObsBatch) -> std::result::Result<[f64; 2], String>,
+) -> vtlift_sim::Result<Reply> {
+    if !input.control_active {
+        return Ok(Reply::default());
+    }
+    let err = |message: String| SimError::Data {
+        origin: format!("policy `{name}` at t = {}", input.t),
+        message,
+    };
+    let frames = input
+        .history
+        .frames()
+        .map(|f| {
+            f.rgb
+                .as_deref()
+                .map(|rgb| (rgb, &f.tactile, &f.proprio))
+                .ok_or_else(|| err("a history frame has no image".into()))
+        })
+        .collect::<vtlift_sim::Result<Vec<_>>>()?;
+    let obs = stack_frames(&frames).map_err(|e| err(e.to_string()))?;
+    let action = action(&obs).map_err(err)?;
+    Ok(Reply {
+        action,
+        ..Reply::default()
+    })
+}
+
+/// The first two outputs as an action clamped to [−1, 1]; `None` when missing or not finite.
+pub fn bounded_action(d: &[f32]) -> Option<[f64; 2]> {
+    (d.len() >= 2 && d[..2].iter().all(|v| v.is_finite())).then(|| {
+        [
+            (d[0] as f64).clamp(-1.0, 1.0),
+            (d[1] as f64).clamp(-1.0, 1.0),
+        ]
+    })
 }
 
 /// The directory of a reactive method under `models`: `models/<group>-s<k>/`.
