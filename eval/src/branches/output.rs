@@ -213,11 +213,15 @@ fn est3(e: Option<Estimate>) -> String {
 pub fn comparison_markdown(s: &Summary) -> String {
     let g = |n: &str| group(s, n);
     let metric = |n: &str, f: fn(&ScoreSummary) -> Option<Estimate>| est3(g(n).and_then(f));
+    let mut caption = "95 % intervals from 2,000 environment resamples (seed 20401010) keeping \
+                       all prefixes, branches, horizons and seeds of an environment."
+        .to_string();
+    if g("VT raw").is_none() {
+        caption += " Model rows are blank until world-model checkpoints are given with --models.";
+    }
     let mut t = Table::new(
         "Executed alternative-action diagnostic: study vs this run",
-        "95 % intervals from 2,000 environment resamples (seed 20401010) keeping all prefixes, \
-         branches, horizons and seeds of an environment. Model rows are blank until world-model \
-         checkpoints are given with --models.",
+        caption,
         ["Quantity", "Study", "This run"],
     );
     let mut row = |q: &str, study: &str, ours: String| {
