@@ -98,10 +98,7 @@ pub fn study_methods() -> Vec<String> {
 
 /// The group of a method name: the name without its `-s<k>` seed suffix.
 pub fn group_of(name: &str) -> String {
-    match name.rsplit_once("-s") {
-        Some((g, s)) if !s.is_empty() && s.chars().all(|c| c.is_ascii_digit()) => g.to_string(),
-        _ => name.to_string(),
-    }
+    vtlift_models::split_seed_suffix(name).0.to_string()
 }
 
 fn load_learned(name: &str, models: &Path) -> Result<Option<Box<dyn Policy>>, String> {

@@ -8,6 +8,23 @@ pub mod nets;
 pub mod reactive;
 pub mod world_model;
 
+/// Splits a method name's training-seed suffix: `iql-vt-s2` → (`iql-vt`, Some("2")); a name
+/// without a `-s<digits>` suffix is returned whole with `None`.
+pub fn split_seed_suffix(name: &str) -> (&str, Option<&str>) {
+    match name.rsplit_once("-s") {
+        Some((base, s)) if !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()) => {
+            (base, Some(s))
+        }
+        _ => (name, None),
+    }
+}
+
+/// The training seed of a method name (0 without a suffix); `None` when the suffix does not
+/// fit a `u64`.
+pub fn method_seed(suffix: Option<&str>) -> Option<u64> {
+    suffix.map_or(Some(0), |s| s.parse().ok())
+}
+
 /// Parameter counts of every network the project defines, by name (see `vtlift params`).
 pub fn param_counts() -> Vec<(&'static str, usize)> {
     let (_, wm) = nets::WorldModel::new(0, false);

@@ -23,24 +23,13 @@ use crate::world_model::Modality;
 
 /// Parses `wm-<bc|rl>-<v|vt>[-s<k>]` into (stage, modality, seed; 0 without a suffix).
 pub fn parse_wm_method(name: &str) -> Option<(Stage, Modality, u64)> {
-    let rest = name.strip_prefix("wm-")?;
-    let mut parts = rest.split('-');
-    let stage = Stage::parse(parts.next()?)?;
-    let modality = Modality::parse(parts.next()?)?;
-    let seed = match parts.next() {
-        None => 0,
-        Some(s) => {
-            let digits = s.strip_prefix('s')?;
-            if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
-                return None;
-            }
-            digits.parse().ok()?
-        }
-    };
-    if parts.next().is_some() {
-        return None;
-    }
-    Some((stage, modality, seed))
+    let (base, seed) = crate::split_seed_suffix(name);
+    let (stage, modality) = base.strip_prefix("wm-")?.split_once('-')?;
+    Some((
+        Stage::parse(stage)?,
+        Modality::parse(modality)?,
+        crate::method_seed(seed)?,
+    ))
 }
 
 /// A trained imagined actor on its frozen world model. Cloning is cheap (tensors share

@@ -39,27 +39,14 @@ impl Algo {
 
 /// Parses `<bc|iql>-<v|vt>[-s<k>]` into (algorithm, modality, seed; 0 without a suffix).
 pub fn parse_method(name: &str) -> Option<(Algo, Modality, u64)> {
-    let mut parts = name.split('-');
-    let algo = match parts.next()? {
+    let (base, seed) = crate::split_seed_suffix(name);
+    let (algo, modality) = base.split_once('-')?;
+    let algo = match algo {
         "bc" => Algo::Bc,
         "iql" => Algo::Iql,
         _ => return None,
     };
-    let modality = Modality::parse(parts.next()?)?;
-    let seed = match parts.next() {
-        None => 0,
-        Some(s) => {
-            let digits = s.strip_prefix('s')?;
-            if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
-                return None;
-            }
-            digits.parse().ok()?
-        }
-    };
-    if parts.next().is_some() {
-        return None;
-    }
-    Some((algo, modality, seed))
+    Some((algo, Modality::parse(modality)?, crate::method_seed(seed)?))
 }
 
 /// A trained reactive actor behind the [`Policy`] trait. Cloning is cheap (tensors share
