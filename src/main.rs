@@ -7,6 +7,7 @@ mod demo;
 mod diff_cmd;
 mod forecast_cmd;
 mod params_cmd;
+mod progress;
 mod protocol_cmd;
 mod reproduce;
 mod sim_cmd;

@@ -10,7 +10,6 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use vtlift_models::data::{Dataset, LoadOptions, Split};
 use vtlift_models::imagination::{self, ImaginationConfig, RunOptions, Stage};
 
@@ -74,35 +73,10 @@ pub fn run(a: ActorArgs) -> anyhow::Result<()> {
         ds.indices(Split::Train).len(),
         t0.elapsed().as_secs_f64()
     );
-    let style = |phase: &str| {
-        ProgressStyle::with_template(&format!(
-            "{phase} [{{bar:30}}] {{pos}}/{{len}} updates, {{elapsed}} elapsed, ETA {{eta}}"
-        ))
-        .expect("valid template")
-        .progress_chars("=> ")
-    };
     for stage in stages {
-        let bar = if a.quiet {
-            ProgressBar::hidden()
-        } else {
-            ProgressBar::new(0)
-        };
-        let mut phase = "";
-        let mut on_progress = |p: &imagination::Progress| {
-            if p.phase != phase {
-                phase = p.phase;
-                bar.set_style(style(p.phase));
-                bar.set_length(p.total as u64);
-                bar.reset();
-            }
-            bar.set_position(p.step as u64);
-            if let Some(line) = &p.log {
-                bar.println(line);
-                if a.quiet {
-                    eprintln!("{line}");
-                }
-            }
-        };
+        let mut bar = crate::progress::PhaseBar::new(a.quiet);
+        let mut on_progress =
+            |p: &imagination::Progress| bar.update(p.phase, p.step, p.total, p.log.as_deref());
         let opts = RunOptions {
             wm_dir: a.wm.clone(),
             out: a.out.clone(),
@@ -114,7 +88,7 @@ pub fn run(a: ActorArgs) -> anyhow::Result<()> {
             profile_updates: a.profile_updates,
         };
         let s = imagination::run_stage(&ds, &opts, &mut on_progress)?;
-        bar.finish_and_clear();
+        bar.finish();
         let t = s.timings;
         if a.profile_updates.is_some() {
             println!(

@@ -7,7 +7,6 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use vtlift_models::reactive::{self, Modality, ReactiveConfig, ReactiveData};
 
 #[derive(Args)]
@@ -66,35 +65,9 @@ pub fn run(a: ReactiveArgs) -> anyhow::Result<()> {
         data.data_hash,
         t0.elapsed().as_secs_f64()
     );
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(cfg.bc_updates as u64)
-    };
-    let style = |phase: &str| {
-        ProgressStyle::with_template(&format!(
-            "{phase} [{{bar:30}}] {{pos}}/{{len}} updates, {{elapsed}} elapsed, ETA {{eta}} {{msg}}"
-        ))
-        .expect("valid template")
-        .progress_chars("=> ")
-    };
-    bar.set_style(style("bc "));
-    let mut phase = "bc";
-    let mut on_progress = |p: &reactive::Progress| {
-        if p.phase != phase {
-            phase = p.phase;
-            bar.set_style(style(p.phase));
-            bar.set_length(p.total as u64);
-            bar.reset();
-        }
-        bar.set_position(p.step as u64);
-        if let Some(line) = &p.log {
-            bar.println(line);
-            if a.quiet {
-                eprintln!("{line}");
-            }
-        }
-    };
+    let mut bar = crate::progress::PhaseBar::new(a.quiet);
+    let mut on_progress =
+        |p: &reactive::Progress| bar.update(p.phase, p.step, p.total, p.log.as_deref());
     let s = reactive::train_reactive(
         &data,
         modality,
@@ -104,7 +77,7 @@ pub fn run(a: ReactiveArgs) -> anyhow::Result<()> {
         a.threads,
         &mut on_progress,
     )?;
-    bar.finish_and_clear();
+    bar.finish();
     eprintln!(
         "BC best val mse {:.5} at update {} ({:.1} s) -> {}",
         s.bc_best_val_mse,
