@@ -71,32 +71,68 @@ pub fn record_path(out: &Path, method: &str, episode_id: &str) -> PathBuf {
         .join(format!("{episode_id}.json"))
 }
 
-fn load_record(path: &Path) -> Option<EpisodeRecord> {
+/// A record the resumable runner stores, one JSON file per execution.
+pub trait StoredRecord: serde::Serialize + serde::de::DeserializeOwned + Send {
+    /// The episode record inside it.
+    fn episode(&self) -> &EpisodeRecord;
+}
+
+impl StoredRecord for EpisodeRecord {
+    fn episode(&self) -> &EpisodeRecord {
+        self
+    }
+}
+
+fn load_record<R: StoredRecord>(path: &Path) -> Option<R> {
     let text = std::fs::read_to_string(path).ok()?;
     serde_json::from_str(&text).ok()
 }
 
-/// Runs every method on every condition (skipping finished episodes) and writes
-/// `episodes.jsonl`. Returns the records in protocol order (methods outer, conditions inner).
-pub fn run_protocol(
+fn io_error(path: &Path, e: impl std::fmt::Display) -> RunError {
+    RunError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// The resumable parallel loop behind [`run_protocol`] and the stress runner. For every
+/// method × condition it reuses the record at [`record_path`] if it is this condition's and
+/// method's (a record from another backend is an error, `check` may refuse others), runs
+/// `exec(env, method, condition index)` for the rest in parallel, writes each new record
+/// atomically as it finishes and, when all are done, `episodes.jsonl` in protocol order
+/// (methods outer, conditions inner). `label` names the run on the progress bar.
+pub fn run_resumable<R, E>(
     methods: &[Method],
     conditions: &[Condition],
     cfg: &RunConfig,
-) -> Result<Vec<EpisodeRecord>, RunError> {
+    label: &str,
+    check: impl Fn(&Path, &R) -> Result<(), E>,
+    exec: impl Fn(&mut LiftEnv, &Method, usize) -> Result<R, E> + Sync,
+) -> Result<Vec<R>, E>
+where
+    R: StoredRecord,
+    E: From<RunError> + Send,
+{
     let mut jobs = Vec::new();
-    let mut done: Vec<Option<EpisodeRecord>> = Vec::new();
+    let mut done: Vec<Option<R>> = Vec::new();
     for (mi, m) in methods.iter().enumerate() {
         for (ci, c) in conditions.iter().enumerate() {
             let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
-            let existing = load_record(&path).filter(|r| r.seed == c.seed && r.method == m.name);
+            let existing = load_record::<R>(&path).filter(|r| {
+                let e = r.episode();
+                e.seed == c.seed && e.method == m.name
+            });
             if let Some(r) = &existing {
-                if r.backend != cfg.backend.name() {
+                let found = &r.episode().backend;
+                if found != cfg.backend.name() {
                     return Err(RunError::Mixed {
                         path,
-                        found: r.backend.clone(),
+                        found: found.clone(),
                         expected: cfg.backend.name().into(),
-                    });
+                    }
+                    .into());
                 }
+                check(&path, r)?;
             } else {
                 jobs.push((mi, ci));
             }
@@ -120,49 +156,27 @@ pub fn run_protocol(
         if jobs.is_empty() {
             "nothing to run"
         } else {
-            "running"
+            label
         },
         cfg.backend.name()
     ));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(cfg.threads)
         .build()
-        .map_err(|e| RunError::Io {
-            path: cfg.out_dir.clone(),
-            message: format!("thread pool: {e}"),
-        })?;
-    let results: Vec<Result<(usize, EpisodeRecord), RunError>> = pool.install(|| {
+        .map_err(|e| io_error(&cfg.out_dir, format!("thread pool: {e}")))?;
+    let results: Vec<Result<(usize, R), E>> = pool.install(|| {
         jobs.par_iter()
             .map_init(
                 || LiftEnv::new(cfg.backend, false).map_err(|e| e.to_string()),
                 |env, &(mi, ci)| {
                     let env = env.as_mut().map_err(|e| RunError::Sim(e.clone()))?;
                     let (m, c) = (&methods[mi], &conditions[ci]);
-                    let mut policy = m
-                        .policy()
-                        .map_err(|e| RunError::Sim(format!("{}: {e}", m.name)))?;
-                    let ep = run_episode(
-                        env,
-                        policy.as_mut(),
-                        c,
-                        RunOptions {
-                            group: Some(m.group.clone()),
-                            ..Default::default()
-                        },
-                    )
-                    .map_err(|source| RunError::Episode {
-                        method: m.name.clone(),
-                        episode_id: c.episode_id.clone(),
-                        source,
-                    })?;
+                    let rec = exec(env, m, ci)?;
                     let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
-                    let text = serde_json::to_string_pretty(&ep.record).expect("records serialise");
-                    write_atomic(&path, text.as_bytes()).map_err(|e| RunError::Io {
-                        path: path.clone(),
-                        message: e.to_string(),
-                    })?;
+                    let text = serde_json::to_string_pretty(&rec).expect("records serialise");
+                    write_atomic(&path, text.as_bytes()).map_err(|e| io_error(&path, e))?;
                     bar.inc(1);
-                    Ok((mi * conditions.len() + ci, ep.record))
+                    Ok((mi * conditions.len() + ci, rec))
                 },
             )
             .collect()
@@ -172,7 +186,7 @@ pub fn run_protocol(
         let (slot, rec) = r?;
         done[slot] = Some(rec);
     }
-    let records: Vec<EpisodeRecord> = done
+    let records: Vec<R> = done
         .into_iter()
         .map(|r| r.expect("every slot filled"))
         .collect();
@@ -182,11 +196,45 @@ pub fn run_protocol(
         jsonl.push('\n');
     }
     let path = cfg.out_dir.join("episodes.jsonl");
-    write_atomic(&path, jsonl.as_bytes()).map_err(|e| RunError::Io {
-        path,
-        message: e.to_string(),
-    })?;
+    write_atomic(&path, jsonl.as_bytes()).map_err(|e| io_error(&path, e))?;
     Ok(records)
+}
+
+/// Runs every method on every condition (skipping finished episodes) and writes
+/// `episodes.jsonl`. Returns the records in protocol order (methods outer, conditions inner).
+pub fn run_protocol(
+    methods: &[Method],
+    conditions: &[Condition],
+    cfg: &RunConfig,
+) -> Result<Vec<EpisodeRecord>, RunError> {
+    run_resumable(
+        methods,
+        conditions,
+        cfg,
+        "running",
+        |_, _| Ok(()),
+        |env, m, ci| {
+            let c = &conditions[ci];
+            let mut policy = m
+                .policy()
+                .map_err(|e| RunError::Sim(format!("{}: {e}", m.name)))?;
+            let ep = run_episode(
+                env,
+                policy.as_mut(),
+                c,
+                RunOptions {
+                    group: Some(m.group.clone()),
+                    ..Default::default()
+                },
+            )
+            .map_err(|source| RunError::Episode {
+                method: m.name.clone(),
+                episode_id: c.episode_id.clone(),
+                source,
+            })?;
+            Ok(ep.record)
+        },
+    )
 }
 
 /// Reads an `episodes.jsonl` file, naming the line of any malformed row.

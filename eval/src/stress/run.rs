@@ -17,14 +17,11 @@ use super::inject::{InjectionCounts, ResidualInjector};
 use super::sample::{sample_blocks, Block, BlockRef, ConditionBlocks};
 use crate::methods::{self, Method};
 use crate::report::write_atomic;
-use crate::runner::{record_path, run_protocol, RunConfig, RunError};
-use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
+use crate::runner::{run_protocol, run_resumable, RunConfig, RunError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use vtlift_sim::backend::BackendKind;
 use vtlift_sim::condition::Condition;
-use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions};
 
 /// Errors of the stress experiment.
@@ -195,9 +192,30 @@ fn io_err(path: &Path) -> impl FnOnce(String) -> StressError + '_ {
     }
 }
 
-fn load_stress_record(path: &Path) -> Option<StressRecord> {
-    let text = std::fs::read_to_string(path).ok()?;
-    serde_json::from_str(&text).ok()
+impl crate::runner::StoredRecord for StressRecord {
+    fn episode(&self) -> &EpisodeRecord {
+        &self.record
+    }
+}
+
+impl From<RunError> for StressError {
+    fn from(e: RunError) -> Self {
+        match e {
+            RunError::Sim(s) => StressError::Sim(s),
+            RunError::Io { path, message } => StressError::Io { path, message },
+            RunError::Mixed {
+                path,
+                found,
+                expected,
+            } => StressError::Mixed {
+                path,
+                message: format!(
+                    "holds a record from backend `{found}`, this run uses `{expected}`"
+                ),
+            },
+            other => StressError::Clean(other),
+        }
+    }
 }
 
 /// Runs every method on every condition with the bank's residuals injected, writing
@@ -214,117 +232,50 @@ pub fn run_stressed(
         .iter()
         .map(|c| sample_blocks(bank, c.seed))
         .collect();
-    let mut jobs = Vec::new();
-    let mut done: Vec<Option<StressRecord>> = Vec::new();
-    for (mi, m) in methods.iter().enumerate() {
-        for (ci, c) in conditions.iter().enumerate() {
-            let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
-            let existing = load_stress_record(&path)
-                .filter(|r| r.record.seed == c.seed && r.record.method == m.name);
-            if let Some(r) = &existing {
-                if r.record.backend != cfg.backend.name() {
-                    return Err(StressError::Mixed {
-                        message: format!(
-                            "holds a record from backend `{}`, this run uses `{}`",
-                            r.record.backend,
-                            cfg.backend.name()
-                        ),
-                        path,
-                    });
-                }
-                if r.stress.bank != fingerprint {
-                    return Err(StressError::Mixed {
-                        message: format!(
-                            "holds a record stressed with bank {}, this run's bank is {fingerprint}",
-                            r.stress.bank
-                        ),
-                        path,
-                    });
-                }
-            } else {
-                jobs.push((mi, ci));
-            }
-            done.push(existing);
+    let check = |path: &Path, r: &StressRecord| {
+        if r.stress.bank == fingerprint {
+            Ok(())
+        } else {
+            Err(StressError::Mixed {
+                message: format!(
+                    "holds a record stressed with bank {}, this run's bank is {fingerprint}",
+                    r.stress.bank
+                ),
+                path: path.to_path_buf(),
+            })
         }
-    }
-    let bar = if cfg.progress {
-        ProgressBar::new(jobs.len() as u64)
-    } else {
-        ProgressBar::hidden()
     };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "stressed [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
+    run_resumable(methods, conditions, cfg, "stressed", check, |env, m, ci| {
+        let c = &conditions[ci];
+        let mut policy = m.policy().map_err(|message| StressError::Policy {
+            method: m.name.clone(),
+            message,
+        })?;
+        let mut injector = ResidualInjector::new(&blocks[ci]);
+        let ep = run_episode(
+            env,
+            policy.as_mut(),
+            c,
+            RunOptions {
+                group: Some(m.group.clone()),
+                tactile_filter: Some(&mut injector),
+                ..Default::default()
+            },
         )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.threads)
-        .build()
-        .map_err(|e| io_err(&cfg.out_dir)(format!("thread pool: {e}")))?;
-    let results: Vec<Result<(usize, StressRecord), StressError>> = pool.install(|| {
-        jobs.par_iter()
-            .map_init(
-                || LiftEnv::new(cfg.backend, false).map_err(|e| e.to_string()),
-                |env, &(mi, ci)| {
-                    let env = env.as_mut().map_err(|e| StressError::Sim(e.clone()))?;
-                    let (m, c) = (&methods[mi], &conditions[ci]);
-                    let mut policy = m.policy().map_err(|message| StressError::Policy {
-                        method: m.name.clone(),
-                        message,
-                    })?;
-                    let mut injector = ResidualInjector::new(&blocks[ci]);
-                    let ep = run_episode(
-                        env,
-                        policy.as_mut(),
-                        c,
-                        RunOptions {
-                            group: Some(m.group.clone()),
-                            tactile_filter: Some(&mut injector),
-                            ..Default::default()
-                        },
-                    )
-                    .map_err(|source| StressError::Episode {
-                        method: m.name.clone(),
-                        episode_id: c.episode_id.clone(),
-                        source,
-                    })?;
-                    let rec = StressRecord {
-                        record: ep.record,
-                        stress: StressInfo {
-                            bank: fingerprint.clone(),
-                            blocks: blocks[ci].clone().map(|b| b.source),
-                            counts: injector.counts(),
-                        },
-                    };
-                    let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
-                    let text = serde_json::to_string_pretty(&rec).expect("records serialise");
-                    write_atomic(&path, text.as_bytes())
-                        .map_err(|e| io_err(&path)(e.to_string()))?;
-                    bar.inc(1);
-                    Ok((mi * conditions.len() + ci, rec))
-                },
-            )
-            .collect()
-    });
-    bar.finish();
-    for r in results {
-        let (slot, rec) = r?;
-        done[slot] = Some(rec);
-    }
-    let records: Vec<StressRecord> = done
-        .into_iter()
-        .map(|r| r.expect("every slot filled"))
-        .collect();
-    let mut jsonl = String::new();
-    for r in &records {
-        jsonl.push_str(&serde_json::to_string(r).expect("records serialise"));
-        jsonl.push('\n');
-    }
-    let path = cfg.out_dir.join("episodes.jsonl");
-    write_atomic(&path, jsonl.as_bytes()).map_err(|e| io_err(&path)(e.to_string()))?;
-    Ok(records)
+        .map_err(|source| StressError::Episode {
+            method: m.name.clone(),
+            episode_id: c.episode_id.clone(),
+            source,
+        })?;
+        Ok(StressRecord {
+            record: ep.record,
+            stress: StressInfo {
+                bank: fingerprint.clone(),
+                blocks: blocks[ci].clone().map(|b| b.source),
+                counts: injector.counts(),
+            },
+        })
+    })
 }
 
 /// Every condition's blocks, in condition order.
