@@ -131,14 +131,8 @@ impl ForecastConfig {
 
     /// A preset by name (`study`, `quick`, `smoke`).
     pub fn preset(name: &str) -> Result<Self> {
-        match name {
-            "study" => Ok(Self::study()),
-            "quick" => Ok(Self::quick()),
-            "smoke" => Ok(Self::smoke()),
-            p => Err(ForecastError::Input(format!(
-                "unknown preset `{p}` (study, quick, smoke)"
-            ))),
-        }
+        vtlift_models::preset_by_name(name, [Self::study, Self::quick, Self::smoke])
+            .map_err(ForecastError::Input)
     }
 
     /// The test conditions of this configuration, in protocol order.

@@ -622,16 +622,7 @@ fn encoder_reports(steps: usize, par: Par, rng: &mut Rng) -> BenchResult<(Value,
 /// Runs the learning benchmark and returns its JSON report. `steps` timed calls per repeat
 /// (half as many for the IQL update), `threads` worker threads (0: all cores).
 pub fn learning_bench(steps: usize, threads: usize) -> Result<serde_json::Value, String> {
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        threads
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(err)?;
-    pool.install(|| run(steps, threads))
+    crate::in_pool(threads, |threads| run(steps, threads))?
 }
 
 #[cfg(test)]

@@ -25,6 +25,32 @@ pub fn method_seed(suffix: Option<&str>) -> Option<u64> {
     suffix.map_or(Some(0), |s| s.parse().ok())
 }
 
+/// Picks one of a learner's three presets by name (`study`, `quick`, `smoke`); the error
+/// names the unknown preset and the choices.
+pub fn preset_by_name<T>(name: &str, [study, quick, smoke]: [fn() -> T; 3]) -> Result<T, String> {
+    match name {
+        "study" => Ok(study()),
+        "quick" => Ok(quick()),
+        "smoke" => Ok(smoke()),
+        other => Err(format!("unknown preset `{other}` (study, quick, smoke)")),
+    }
+}
+
+/// Runs `f(threads)` inside a rayon pool of `threads` workers, 0 meaning one per core; `f`
+/// gets the resolved count (learners pick sequential kernels for 1).
+pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce(usize) -> T + Send) -> Result<T, String> {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("thread pool: {e}"))?;
+    Ok(pool.install(|| f(threads)))
+}
+
 /// Parameter counts of every network the project defines, by name (see `vtlift params`).
 pub fn param_counts() -> Vec<(&'static str, usize)> {
     let (_, wm) = nets::WorldModel::new(0, false);

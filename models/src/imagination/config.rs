@@ -101,14 +101,8 @@ impl ImaginationConfig {
 
     /// A preset by name (`study`, `quick`, `smoke`).
     pub fn preset(name: &str) -> Result<Self> {
-        match name {
-            "study" => Ok(Self::study()),
-            "quick" => Ok(Self::quick()),
-            "smoke" => Ok(Self::smoke()),
-            other => Err(ImaginationError::Config(format!(
-                "unknown preset `{other}` (study, quick, smoke)"
-            ))),
-        }
+        crate::preset_by_name(name, [Self::study, Self::quick, Self::smoke])
+            .map_err(ImaginationError::Config)
     }
 
     /// Checks every value's range.

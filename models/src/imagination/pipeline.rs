@@ -98,16 +98,8 @@ pub fn run_stage(
     progress: &mut (dyn FnMut(&Progress) + Send),
 ) -> Result<RunSummary> {
     opts.config.validate()?;
-    let threads = if opts.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        opts.threads
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| ImaginationError::Config(format!("thread pool: {e}")))?;
-    pool.install(|| run(ds, opts, threads, progress))
+    crate::in_pool(opts.threads, |threads| run(ds, opts, threads, progress))
+        .map_err(ImaginationError::Config)?
 }
 
 fn run(

@@ -123,14 +123,8 @@ impl ReactiveConfig {
 
     /// `"smoke"`, `"quick"` or `"study"`.
     pub fn preset(name: &str) -> Result<Self> {
-        match name {
-            "study" => Ok(Self::study()),
-            "quick" => Ok(Self::quick()),
-            "smoke" => Ok(Self::smoke()),
-            other => Err(ReactiveError::Config(format!(
-                "unknown preset `{other}` (smoke, quick, study)"
-            ))),
-        }
+        crate::preset_by_name(name, [Self::study, Self::quick, Self::smoke])
+            .map_err(ReactiveError::Config)
     }
 
     /// Checks every value's range.

@@ -154,16 +154,10 @@ pub fn train_reactive(
     progress: &mut (dyn FnMut(&Progress) + Send),
 ) -> Result<RunSummary> {
     cfg.validate()?;
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        threads
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| ReactiveError::Config(format!("thread pool: {e}")))?;
-    pool.install(|| run(data, modality, seed, cfg, out, threads, progress))
+    crate::in_pool(threads, |threads| {
+        run(data, modality, seed, cfg, out, threads, progress)
+    })
+    .map_err(ReactiveError::Config)?
 }
 
 fn run(

@@ -132,14 +132,8 @@ impl WmConfig {
 
     /// A preset by name (`study`, `quick`, `smoke`).
     pub fn preset(name: &str) -> Result<Self> {
-        match name {
-            "study" => Ok(Self::study()),
-            "quick" => Ok(Self::quick()),
-            "smoke" => Ok(Self::smoke()),
-            other => Err(WmError::Config(format!(
-                "unknown preset `{other}` (study, quick, smoke)"
-            ))),
-        }
+        crate::preset_by_name(name, [Self::study, Self::quick, Self::smoke])
+            .map_err(WmError::Config)
     }
 
     /// Rejects configurations that cannot run.

@@ -184,12 +184,10 @@ pub fn train_world_model(
 ) -> Result<Trained> {
     let cfg = &opts.config;
     cfg.check()?;
-    let threads = opts.threads.max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| WmError::Config(format!("thread pool: {e}")))?;
-    pool.install(|| run(ds, opts, threads, progress))
+    crate::in_pool(opts.threads.max(1), |threads| {
+        run(ds, opts, threads, progress)
+    })
+    .map_err(WmError::Config)?
 }
 
 fn run(
