@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use vtlift_sim::backend::BackendKind;
 use vtlift_sim::condition::Condition;
 use vtlift_sim::env::LiftEnv;
-use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions};
+use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions, TactileFilter};
 
 /// Errors of a protocol run.
 #[derive(Debug, thiserror::Error)]
@@ -31,6 +31,14 @@ pub enum RunError {
     /// The simulator could not be built.
     #[error("could not build the simulator: {0}")]
     Sim(String),
+    /// A method's policy could not be built (e.g. its checkpoint failed to load).
+    #[error("could not build the policy of `{method}`: {message}")]
+    Policy {
+        /// Method.
+        method: String,
+        /// Cause.
+        message: String,
+    },
     /// A file could not be written or read.
     #[error("{path}: {message}")]
     Io {
@@ -213,28 +221,38 @@ pub fn run_protocol(
         cfg,
         "running",
         |_, _| Ok(()),
-        |env, m, ci| {
-            let c = &conditions[ci];
-            let mut policy = m
-                .policy()
-                .map_err(|e| RunError::Sim(format!("{}: {e}", m.name)))?;
-            let ep = run_episode(
-                env,
-                policy.as_mut(),
-                c,
-                RunOptions {
-                    group: Some(m.group.clone()),
-                    ..Default::default()
-                },
-            )
-            .map_err(|source| RunError::Episode {
-                method: m.name.clone(),
-                episode_id: c.episode_id.clone(),
-                source,
-            })?;
-            Ok(ep.record)
+        |env, m, ci| run_method(env, m, &conditions[ci], None),
+    )
+}
+
+/// One execution of method `m` on condition `c`: builds its policy and runs the episode,
+/// with `tactile_filter` (if any) between the physics and everything that reads touch.
+pub fn run_method(
+    env: &mut LiftEnv,
+    m: &Method,
+    c: &Condition,
+    tactile_filter: Option<&mut dyn TactileFilter>,
+) -> Result<EpisodeRecord, RunError> {
+    let mut policy = m.policy().map_err(|message| RunError::Policy {
+        method: m.name.clone(),
+        message,
+    })?;
+    let ep = run_episode(
+        env,
+        policy.as_mut(),
+        c,
+        RunOptions {
+            group: Some(m.group.clone()),
+            tactile_filter,
+            ..Default::default()
         },
     )
+    .map_err(|source| RunError::Episode {
+        method: m.name.clone(),
+        episode_id: c.episode_id.clone(),
+        source,
+    })?;
+    Ok(ep.record)
 }
 
 /// Reads an `episodes.jsonl` file, naming the line of any malformed row.

@@ -17,12 +17,12 @@ use super::inject::{InjectionCounts, ResidualInjector};
 use super::sample::{sample_blocks, Block, BlockRef, ConditionBlocks};
 use crate::methods::{self, Method};
 use crate::report::write_atomic;
-use crate::runner::{run_protocol, run_resumable, RunConfig, RunError};
+use crate::runner::{run_method, run_protocol, run_resumable, RunConfig, RunError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use vtlift_sim::backend::BackendKind;
 use vtlift_sim::condition::Condition;
-use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions};
+use vtlift_sim::episode::EpisodeRecord;
 
 /// Errors of the stress experiment.
 #[derive(Debug, thiserror::Error)]
@@ -213,7 +213,16 @@ impl From<RunError> for StressError {
                     "holds a record from backend `{found}`, this run uses `{expected}`"
                 ),
             },
-            other => StressError::Clean(other),
+            RunError::Policy { method, message } => StressError::Policy { method, message },
+            RunError::Episode {
+                method,
+                episode_id,
+                source,
+            } => StressError::Episode {
+                method,
+                episode_id,
+                source,
+            },
         }
     }
 }
@@ -246,29 +255,10 @@ pub fn run_stressed(
         }
     };
     run_resumable(methods, conditions, cfg, "stressed", check, |env, m, ci| {
-        let c = &conditions[ci];
-        let mut policy = m.policy().map_err(|message| StressError::Policy {
-            method: m.name.clone(),
-            message,
-        })?;
         let mut injector = ResidualInjector::new(&blocks[ci]);
-        let ep = run_episode(
-            env,
-            policy.as_mut(),
-            c,
-            RunOptions {
-                group: Some(m.group.clone()),
-                tactile_filter: Some(&mut injector),
-                ..Default::default()
-            },
-        )
-        .map_err(|source| StressError::Episode {
-            method: m.name.clone(),
-            episode_id: c.episode_id.clone(),
-            source,
-        })?;
+        let record = run_method(env, m, &conditions[ci], Some(&mut injector))?;
         Ok(StressRecord {
-            record: ep.record,
+            record,
             stress: StressInfo {
                 bank: fingerprint.clone(),
                 blocks: blocks[ci].clone().map(|b| b.source),
