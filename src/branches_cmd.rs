@@ -15,7 +15,7 @@ pub struct BranchesArgs {
     #[arg(long)]
     pub models: Option<PathBuf>,
     /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
     /// Condition set (see `vtlift eval --help`); the study uses its 12 branch environments.
     #[arg(long, default_value = "study-branch")]

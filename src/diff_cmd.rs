@@ -15,7 +15,7 @@ pub struct DiffArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
     /// Force-trace figures per method (first conditions of the set).
     #[arg(long, default_value_t = 3)]

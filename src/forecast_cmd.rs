@@ -23,7 +23,7 @@ pub struct ForecastArgs {
     #[arg(long, default_value = "study")]
     pub preset: String,
     /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
     /// No progress output.
     #[arg(long)]

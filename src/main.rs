@@ -1,6 +1,7 @@
 //! The vtlift command line: each subcommand is a thin call into a library crate.
 use clap::{Parser, Subcommand};
 
+mod args;
 mod bench;
 mod branches_cmd;
 mod demo;
@@ -61,6 +62,7 @@ enum Command {
 }
 
 fn main() -> anyhow::Result<()> {
+    vtlift_sim::provenance::set_commit(env!("VTLIFT_GIT_COMMIT"));
     let cli = Cli::parse();
     match cli.command {
         Command::Demo(args) => demo::run(args),

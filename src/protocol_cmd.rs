@@ -29,26 +29,31 @@ pub struct EvalArgs {
     /// Directory of trained models (for learned and model-assisted methods).
     #[arg(long)]
     pub models: Option<PathBuf>,
-    /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads (0: all cores; at most 1,024).
+    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
-    /// Bootstrap resamples.
-    #[arg(long, default_value_t = 2000)]
+    /// Bootstrap resamples (1 to 1,000,000).
+    #[arg(long, default_value_t = 2000, value_parser = crate::args::resamples)]
     pub resamples: usize,
+    /// Recompute and overwrite stored records this run would not reproduce (another
+    /// checkpoint, condition, physics or code version) instead of stopping.
+    #[arg(long)]
+    pub replace: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
-    let ms = methods::resolve_with(&a.methods, a.models.as_deref())?;
-    let conds = conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
     let kind = backend(&a.backend)?;
+    let conds = conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
+    let ms = methods::resolve_with(&a.methods, a.models.as_deref())?;
+    vtlift_files::check_output_dir(&a.out)?;
     let cfg = runner::RunConfig {
-        backend: kind,
-        out_dir: a.out.clone(),
         threads: a.threads,
         progress: !a.quiet,
+        replace: a.replace,
+        ..runner::RunConfig::new(kind, a.out.clone())
     };
     let t0 = std::time::Instant::now();
     let records = runner::run_protocol(&ms, &conds, &cfg)?;
@@ -197,9 +202,12 @@ pub struct CollectArgs {
     /// Physics engine.
     #[arg(long, default_value = "rapier")]
     pub backend: String,
-    /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads (0: all cores; at most 1,024).
+    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
+    /// Re-record recordings this run would not reproduce instead of stopping.
+    #[arg(long)]
+    pub replace: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -229,8 +237,15 @@ pub fn collection_conditions(preset: &str) -> Result<Vec<vtlift_sim::condition::
 pub fn collect_cmd(a: CollectArgs) -> Result<()> {
     let conds = collection_conditions(&a.preset)?;
     let t0 = std::time::Instant::now();
-    let recs = collect::collect(&conds, &a.out, backend(&a.backend)?, a.threads, !a.quiet)
-        .map_err(anyhow::Error::msg)?;
+    let recs = collect::collect(
+        &conds,
+        &a.out,
+        backend(&a.backend)?,
+        a.threads,
+        !a.quiet,
+        a.replace,
+    )
+    .map_err(anyhow::Error::msg)?;
     let lifted = recs.iter().filter(|r| r.outcome.strict_lift).count();
     eprintln!(
         "{} episodes in {} ({} strict lifts) in {:.1} s",

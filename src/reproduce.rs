@@ -34,7 +34,7 @@ pub struct ReproduceArgs {
     #[arg(long, default_value = "rapier")]
     pub backend: String,
     /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
     /// No progress bars (stage lines still go to stderr).
     #[arg(long)]
@@ -192,8 +192,9 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     ctx.stage("collect", |c| {
         let conds = crate::protocol_cmd::collection_conditions(&c.preset)?;
         let before = count_files(&c.data(), "mcap");
-        let recs = vtlift_eval::collect::collect(&conds, &c.data(), backend, c.threads, !c.quiet)
-            .map_err(anyhow::Error::msg)?;
+        let recs =
+            vtlift_eval::collect::collect(&conds, &c.data(), backend, c.threads, !c.quiet, true)
+                .map_err(anyhow::Error::msg)?;
         Ok((recs.len().saturating_sub(before), before.min(recs.len())))
     })?;
 
@@ -301,11 +302,13 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         let ms = methods::resolve_with("study", Some(&c.models()))?;
         let conds = test_conditions(plan.per_domain);
         let before = count_files(&eval_dir.join("records"), "json");
+        // reproduce owns its folder: what the current code and models would not reproduce
+        // is recomputed.
         let cfg = runner::RunConfig {
-            backend,
-            out_dir: eval_dir.clone(),
             threads: c.threads,
             progress: !c.quiet,
+            replace: true,
+            ..runner::RunConfig::new(backend, eval_dir.clone())
         };
         let recs = runner::run_protocol(&ms, &conds, &cfg)?;
         Ok((recs.len().saturating_sub(before), before.min(recs.len())))

@@ -38,11 +38,14 @@ pub struct StressArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
     /// Bootstrap resamples.
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, value_parser = crate::args::resamples)]
     pub resamples: usize,
+    /// Recompute stored records this run would not reproduce instead of stopping.
+    #[arg(long)]
+    pub replace: bool,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -84,6 +87,7 @@ pub fn run(a: StressArgs) -> Result<()> {
     let Some(out) = &a.out else {
         bail!("give --out DIR");
     };
+    vtlift_files::check_output_dir(out)?;
     let names: Vec<String> = a
         .methods
         .split(',')
@@ -99,6 +103,7 @@ pub fn run(a: StressArgs) -> Result<()> {
         threads: a.threads,
         progress: !a.quiet,
         resamples: a.resamples,
+        replace: a.replace,
         ..StressConfig::study(backend, out)
     };
     let t0 = std::time::Instant::now();

@@ -37,7 +37,7 @@ pub struct ActorArgs {
     #[arg(long, default_value = "study")]
     pub preset: String,
     /// Worker threads (0: all cores). Results are deterministic for a seed and thread count.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
     /// Make this many updates of each stage, print step times and the projected wall time
     /// of the preset's BC + RL run, save nothing.

@@ -28,7 +28,7 @@ pub struct ReactiveArgs {
     pub preset: String,
     /// Worker threads (0: all cores). Parameters are bit-identical for a seed; the smoke test
     /// also finds them identical for 1 and 2 threads.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
     /// Development override of the preset's BC updates (recorded in the sidecar).
     #[arg(long)]

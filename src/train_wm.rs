@@ -32,7 +32,7 @@ pub struct WmArgs {
     #[arg(long, default_value = "study")]
     pub preset: String,
     /// Worker threads (0: all cores). Results are deterministic for a seed and thread count.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
     /// Make this many updates, print the step time and projected wall time, save nothing.
     #[arg(long)]

@@ -12,6 +12,7 @@ use vtlift_sim::backend::BackendKind;
 use vtlift_sim::condition::Condition;
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions};
+use vtlift_sim::provenance::{PolicySource, Provenance};
 use vtlift_sim::{policy, record};
 
 /// Path of one episode's recording.
@@ -27,25 +28,75 @@ pub fn controller(c: &Condition) -> &'static str {
     }
 }
 
-/// Records every condition (skipping valid existing recordings). Returns the records in
-/// condition order, re-derived from the recordings for skipped episodes.
+/// Records every condition, reusing an existing recording only when it is complete and its
+/// provenance matches this run; a complete recording of another provenance is an error
+/// before anything runs unless `replace`. Returns the records in condition order, re-derived
+/// from the recordings for reused episodes.
 pub fn collect(
     conditions: &[Condition],
     out: &Path,
     backend: BackendKind,
     threads: usize,
     progress: bool,
+    replace: bool,
 ) -> Result<Vec<EpisodeRecord>, String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    vtlift_files::check_output_dir(out).map_err(|e| e.to_string())?;
+    let physics = LiftEnv::new(backend, true)
+        .map_err(|e| e.to_string())?
+        .sim()
+        .physics_sha256();
+    // A recording is reused only when it is complete and was produced by what this run would
+    // run now (same controller, condition, backend, physics and behaviour version).
+    let mut stale = std::collections::BTreeMap::<&str, usize>::new();
     let todo: Vec<usize> = (0..conditions.len())
         .filter(|&i| {
-            let p = recording_path(out, &conditions[i]);
-            !(p.exists()
-                && record::validate(&p)
-                    .map(|s| s.episode_id() == conditions[i].episode_id)
-                    .unwrap_or(false))
+            let c = &conditions[i];
+            let p = recording_path(out, c);
+            if !p.exists() {
+                return true;
+            }
+            let want = Provenance::new(
+                PolicySource::fixed(controller(c)),
+                c,
+                backend.name(),
+                &physics,
+            );
+            let why = match record::validate(&p) {
+                // Not a result anyone can use: re-record it without asking.
+                Err(_) => return true,
+                Ok(s) if s.episode_id() != c.episode_id => "another episode id",
+                Ok(s) => match &s.provenance {
+                    None => "no provenance (older version)",
+                    Some(have) => match want.mismatch(have) {
+                        None => return false,
+                        Some(why) => why,
+                    },
+                },
+            };
+            *stale.entry(why).or_default() += 1;
+            true
         })
         .collect();
+    if !stale.is_empty() && !replace {
+        let why: Vec<String> = stale.iter().map(|(w, n)| format!("{n}: {w}")).collect();
+        return Err(format!(
+            "{} holds {} recording(s) that this run would not reproduce ({}); nothing was \
+             recorded. Pass --replace to re-record them, or use another --out",
+            out.display(),
+            stale.values().sum::<usize>(),
+            why.join("; ")
+        ));
+    }
+    if progress {
+        let reused = conditions.len() - todo.len();
+        eprintln!(
+            "collect: {reused} recordings reused, {} to record",
+            todo.len()
+        );
+        for (why, n) in &stale {
+            eprintln!("  {n} re-recorded: {why}");
+        }
+    }
     let bar = if progress {
         ProgressBar::new(todo.len() as u64)
     } else {
@@ -128,5 +179,6 @@ pub fn record_of(t: &vtlift_sim::episode::Trajectory) -> EpisodeRecord {
         model_fallbacks: 0,
         params: c.clone(),
         trajectory_hash: vtlift_sim::episode::hash_trajectory(&t.observations, &t.actions),
+        provenance: t.provenance.clone(),
     }
 }

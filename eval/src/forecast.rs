@@ -192,8 +192,8 @@ pub fn load_models(dir: &Path) -> Result<ModelSet> {
     Ok(ModelSet { vt, v })
 }
 
-/// Records the script policy on every condition whose recording is missing or incomplete
-/// in `dir` (`dir/<episode_id>.mcap`), in parallel; complete files are kept.
+/// Records the script policy on every condition whose recording is missing, incomplete or of
+/// another provenance in `dir` (`dir/<episode_id>.mcap`), in parallel; matching files are kept.
 pub fn ensure_test_recordings(
     conditions: &[Condition],
     dir: &Path,
@@ -205,8 +205,16 @@ pub fn ensure_test_recordings(
     } else {
         threads
     };
-    crate::collect::collect(conditions, dir, BackendKind::Rapier, threads, progress)
-        .map_err(ForecastError::Collect)?;
+    // A cache of what the code produces: recordings of another provenance are re-recorded.
+    crate::collect::collect(
+        conditions,
+        dir,
+        BackendKind::Rapier,
+        threads,
+        progress,
+        true,
+    )
+    .map_err(ForecastError::Collect)?;
     Ok(conditions
         .iter()
         .map(|c| crate::collect::recording_path(dir, c))
@@ -308,6 +316,7 @@ pub fn run_forecast(
     cfg: &ForecastConfig,
     progress: bool,
 ) -> Result<ForecastReport> {
+    vtlift_files::check_output_dir(out_dir).map_err(|e| ForecastError::Collect(e.to_string()))?;
     let models = load_models(models_dir)?;
     let conditions = cfg.test_conditions();
     let paths = ensure_test_recordings(&conditions, test_dir, cfg.threads, progress)?;

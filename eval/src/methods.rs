@@ -10,6 +10,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use vtlift_sim::policy::{self, Policy};
+use vtlift_sim::provenance::PolicySource;
 
 /// Errors naming an unknown or unavailable method.
 #[derive(Debug, thiserror::Error)]
@@ -18,6 +19,9 @@ pub enum MethodError {
     /// No such method.
     #[error("unknown method `{0}` (fixed: script, ffb, reactive, reactive-guard; learned groups: bc-v, bc-vt, iql-v, iql-vt, wm-bc-v, wm-bc-vt, wm-rl-v, wm-rl-vt, model, model-guard, each with -s0..-s2; or `study`)")]
     Unknown(String),
+    /// The list names no method.
+    #[error("the method list is empty (name at least one, e.g. `ffb` or `study`)")]
+    Empty,
     /// The method needs trained models.
     #[error("method `{method}` needs trained models: {why}")]
     NeedsModels {
@@ -30,28 +34,34 @@ pub enum MethodError {
 
 type Factory = dyn Fn() -> Result<Box<dyn Policy>, String> + Send + Sync;
 
-/// A method as the protocol runner sees it: a name, its table group, and a policy factory.
+/// A method as the protocol runner sees it: a name, its table group, what its policy is
+/// made of, and a policy factory.
 #[derive(Clone)]
 pub struct Method {
     /// Record name (e.g. `ffb`, `model-guard-s1`).
     pub name: String,
     /// Table group (seed replicates share one, e.g. `model-guard`).
     pub group: String,
+    /// The policy's provenance (fixed controller, or the hashes of the checkpoints it loaded
+    /// when the method was resolved): a stored record is reused only if it matches.
+    pub source: PolicySource,
     factory: Arc<Factory>,
 }
 
 impl Method {
-    /// A method from a factory.
+    /// A method from a factory; its source is read from one policy the factory builds.
     pub fn new(
         name: impl Into<String>,
         group: impl Into<String>,
         factory: impl Fn() -> Result<Box<dyn Policy>, String> + Send + Sync + 'static,
-    ) -> Self {
-        Method {
+    ) -> Result<Self, String> {
+        let source = factory()?.source();
+        Ok(Method {
             name: name.into(),
             group: group.into(),
+            source,
             factory: Arc::new(factory),
-        }
+        })
     }
 
     /// A fresh policy (learned ones are read from disk again).
@@ -117,59 +127,67 @@ fn load_imagined(name: &str, models: &Path) -> Result<Option<Box<dyn Policy>>, S
     vtlift_models::imagination::load_wm_policy(name, models).map_err(|e| e.to_string())
 }
 
-/// Resolves a comma-separated method list; learned methods load from `models` (checked
-/// once here, so a missing checkpoint fails before any episode runs).
+/// Resolves a comma-separated method list (a name given twice counts once); learned methods
+/// load from `models` (checked once here, so a missing or corrupt checkpoint fails before any
+/// episode runs).
 pub fn resolve_with(list: &str, models: Option<&Path>) -> Result<Vec<Method>, MethodError> {
-    let mut names = Vec::new();
-    for raw in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        match raw {
-            "study" => names.extend(study_methods()),
-            g if LEARNED_GROUPS.contains(&g) => names.extend((0..3).map(|s| format!("{g}-s{s}"))),
-            n => names.push(n.to_string()),
-        }
-    }
-    let mut out = Vec::new();
-    for name in names {
-        let canonical = match name.as_str() {
+    let mut names: Vec<String> = Vec::new();
+    let mut push = |n: String| {
+        let canonical = match n.as_str() {
             "force_feedback" => "ffb".to_string(),
             "reactive_no_guard" => "reactive".to_string(),
             "reactive_guard" => "reactive-guard".to_string(),
-            n => n.to_string(),
+            _ => n,
         };
-        if policy::fixed(&canonical).is_some() {
-            let n = canonical.clone();
-            out.push(Method::new(n.clone(), n.clone(), move || {
-                policy::fixed(&n).ok_or_else(|| "fixed".to_string())
-            }));
+        if !names.contains(&canonical) {
+            names.push(canonical);
+        }
+    };
+    for raw in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        match raw {
+            "study" => study_methods().into_iter().for_each(&mut push),
+            g if LEARNED_GROUPS.contains(&g) => (0..3).for_each(|s| push(format!("{g}-s{s}"))),
+            n => push(n.to_string()),
+        }
+    }
+    if names.is_empty() {
+        return Err(MethodError::Empty);
+    }
+    let mut out = Vec::new();
+    for name in names {
+        if policy::fixed(&name).is_some() {
+            let n = name.clone();
+            out.push(Method {
+                name: name.clone(),
+                group: name.clone(),
+                source: PolicySource::fixed(&name),
+                factory: Arc::new(move || policy::fixed(&n).ok_or_else(|| "fixed".to_string())),
+            });
             continue;
         }
-        let is_learned = LEARNED_GROUPS.contains(&group_of(&canonical).as_str());
-        if !is_learned {
+        if !LEARNED_GROUPS.contains(&group_of(&name).as_str()) {
             return Err(MethodError::Unknown(name));
         }
         let Some(dir) = models else {
             return Err(MethodError::NeedsModels {
-                method: canonical,
+                method: name,
                 why: "pass --models DIR".into(),
             });
         };
-        let dir: PathBuf = dir.to_path_buf();
-        match load_learned(&canonical, &dir) {
-            Ok(Some(_)) => {}
+        let source = match load_learned(&name, dir) {
+            Ok(Some(p)) => p.source(),
             Ok(None) => return Err(MethodError::Unknown(name)),
-            Err(why) => {
-                return Err(MethodError::NeedsModels {
-                    method: canonical,
-                    why,
-                })
-            }
-        }
-        let n = canonical.clone();
-        out.push(Method::new(
-            canonical.clone(),
-            group_of(&canonical),
-            move || load_learned(&n, &dir)?.ok_or_else(|| format!("`{n}` is not a learned method")),
-        ));
+            Err(why) => return Err(MethodError::NeedsModels { method: name, why }),
+        };
+        let (n, dir): (String, PathBuf) = (name.clone(), dir.to_path_buf());
+        out.push(Method {
+            group: group_of(&name),
+            name,
+            source,
+            factory: Arc::new(move || {
+                load_learned(&n, &dir)?.ok_or_else(|| format!("`{n}` is not a learned method"))
+            }),
+        });
     }
     Ok(out)
 }
@@ -203,5 +221,14 @@ mod tests {
         let e = resolve_with("model-s0", Some(Path::new("/nonexistent"))).unwrap_err();
         assert!(e.to_string().contains("model-s0"), "{e}");
         assert_eq!(resolve("script,ffb").unwrap().len(), 2);
+        // Defect 7: duplicates count once, an empty list is an error.
+        let m = resolve("ffb, ffb,force_feedback,script").unwrap();
+        let names: Vec<&str> = m.iter().map(|m| m.name.as_str()).collect();
+        assert_eq!(names, ["ffb", "script"]);
+        for empty in ["", " , ", ","] {
+            let e = resolve(empty).unwrap_err();
+            assert!(e.to_string().contains("empty"), "{e}");
+        }
+        assert_eq!(m[0].source, PolicySource::fixed("ffb"));
     }
 }

@@ -1,18 +1,22 @@
 //! The protocol runner: methods × conditions, in parallel over cores, resumable.
 //!
-//! Every finished episode is written atomically to `OUT/records/<method>/<episode_id>.json`;
-//! a rerun skips episodes whose record already exists, so a killed run loses at most the
-//! episodes in flight and corrupts nothing. When all are done, `OUT/episodes.jsonl` is
+//! Every finished episode is written atomically to `OUT/records/<method>/<episode_id>.json`
+//! with its provenance; a rerun reuses a record only when its provenance matches this run's
+//! (behaviour version, checkpoints, condition, backend, physics, seed), so a killed run loses
+//! at most the episodes in flight, corrupts nothing, and never reports another model's or
+//! another physics' results. When all are done, `OUT/episodes.jsonl` is
 //! (re)written atomically with one row per method × condition in protocol order.
 use crate::methods::Method;
 use crate::report::write_atomic;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use vtlift_sim::backend::BackendKind;
 use vtlift_sim::condition::Condition;
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions, TactileFilter};
+use vtlift_sim::provenance::Provenance;
 
 /// Errors of a protocol run.
 #[derive(Debug, thiserror::Error)]
@@ -47,16 +51,29 @@ pub enum RunError {
         /// Problem.
         message: String,
     },
-    /// The output directory holds records of another configuration.
-    #[error("{path} holds a record from backend `{found}`, but this run uses `{expected}`; use another --out")]
-    Mixed {
-        /// Offending record.
-        path: PathBuf,
-        /// Its backend.
-        found: String,
-        /// This run's backend.
-        expected: String,
+    /// The output directory holds records this run would not reproduce.
+    #[error("{}", stale_message(.dir, *.total, .reasons, .example))]
+    Stale {
+        /// Output directory.
+        dir: PathBuf,
+        /// Stale records.
+        total: usize,
+        /// (why, how many), most common first.
+        reasons: Vec<(String, usize)>,
+        /// One of them.
+        example: PathBuf,
     },
+}
+
+fn stale_message(dir: &Path, total: usize, reasons: &[(String, usize)], example: &Path) -> String {
+    let why: Vec<String> = reasons.iter().map(|(w, n)| format!("{n}: {w}")).collect();
+    format!(
+        "{} holds {total} record(s) that this run would not reproduce ({}), e.g. {}; \
+         nothing was run. Pass --replace to recompute and overwrite them, or use another --out",
+        dir.display(),
+        why.join("; "),
+        example.display()
+    )
 }
 
 /// How to run.
@@ -68,8 +85,53 @@ pub struct RunConfig {
     pub out_dir: PathBuf,
     /// Worker threads (0: all cores).
     pub threads: usize,
-    /// Show a progress bar.
+    /// Show a progress bar and the reuse summary.
     pub progress: bool,
+    /// Recompute and overwrite stored records whose provenance differs from this run's
+    /// (otherwise they are an error before anything runs).
+    pub replace: bool,
+    /// Further inputs every record of this run depends on ([`Provenance::extra`]).
+    pub extra: BTreeMap<String, String>,
+}
+
+impl RunConfig {
+    /// `backend` into `out_dir`, on all cores, quietly, refusing stale records.
+    pub fn new(backend: BackendKind, out_dir: impl Into<PathBuf>) -> Self {
+        RunConfig {
+            backend,
+            out_dir: out_dir.into(),
+            threads: 0,
+            progress: false,
+            replace: false,
+            extra: BTreeMap::new(),
+        }
+    }
+}
+
+/// How a run used what its output directory already held.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Reuse {
+    /// Records reused (provenance matched).
+    pub reused: usize,
+    /// Records computed for the first time.
+    pub new: usize,
+    /// Records recomputed, by reason.
+    pub replaced: BTreeMap<String, usize>,
+}
+
+impl std::fmt::Display for Reuse {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let replaced: usize = self.replaced.values().sum();
+        write!(
+            f,
+            "{} reused, {} new, {replaced} recomputed",
+            self.reused, self.new
+        )?;
+        for (why, n) in &self.replaced {
+            write!(f, "\n  {n} recomputed: {why}")?;
+        }
+        Ok(())
+    }
 }
 
 /// Path of one episode's record file.
@@ -91,11 +153,6 @@ impl StoredRecord for EpisodeRecord {
     }
 }
 
-fn load_record<R: StoredRecord>(path: &Path) -> Option<R> {
-    let text = std::fs::read_to_string(path).ok()?;
-    serde_json::from_str(&text).ok()
-}
-
 fn io_error(path: &Path, e: impl std::fmt::Display) -> RunError {
     RunError::Io {
         path: path.to_path_buf(),
@@ -103,9 +160,40 @@ fn io_error(path: &Path, e: impl std::fmt::Display) -> RunError {
     }
 }
 
+/// The stored record at `path` if it is the one this run would produce, else why not (the
+/// file must exist).
+fn stored<R: StoredRecord>(path: &Path, want: &Provenance, method: &str) -> Result<R, String> {
+    let text = std::fs::read_to_string(path).map_err(|_| "unreadable".to_string())?;
+    let r: R = serde_json::from_str(&text).map_err(|_| "not a record of this version")?;
+    let e = r.episode();
+    if e.method != method {
+        return Err("another method".into());
+    }
+    match &e.provenance {
+        None => Err("no provenance (written by an older version)".into()),
+        Some(have) => match want.mismatch(have) {
+            None => Ok(r),
+            Some(why) => Err(why.into()),
+        },
+    }
+}
+
+/// The provenance every record of `m` on `c` has in this run.
+pub fn expected_provenance(
+    m: &Method,
+    c: &Condition,
+    cfg: &RunConfig,
+    physics: &str,
+) -> Provenance {
+    let mut p = Provenance::new(m.source.clone(), c, cfg.backend.name(), physics);
+    p.extra = cfg.extra.clone();
+    p
+}
+
 /// The resumable parallel loop behind [`run_protocol`] and the stress runner. For every
-/// method × condition it reuses the record at [`record_path`] if it is this condition's and
-/// method's (a record from another backend is an error, `check` may refuse others), runs
+/// method × condition it reuses the record at [`record_path`] only when its provenance
+/// ([`Provenance::key`]) is what this run would produce; other stored records are an error
+/// listing them before anything runs, or, with [`RunConfig::replace`], recomputed. It runs
 /// `exec(env, method, condition index)` for the rest in parallel, writes each new record
 /// atomically as it finishes and, when all are done, `episodes.jsonl` in protocol order
 /// (methods outer, conditions inner). `label` names the run on the progress bar.
@@ -114,38 +202,76 @@ pub fn run_resumable<R, E>(
     conditions: &[Condition],
     cfg: &RunConfig,
     label: &str,
-    check: impl Fn(&Path, &R) -> Result<(), E>,
     exec: impl Fn(&mut LiftEnv, &Method, usize) -> Result<R, E> + Sync,
-) -> Result<Vec<R>, E>
+) -> Result<(Vec<R>, Reuse), E>
 where
     R: StoredRecord,
     E: From<RunError> + Send,
 {
+    vtlift_files::check_output_dir(&cfg.out_dir).map_err(|e| io_error(&cfg.out_dir, e))?;
+    let mut seen = std::collections::HashSet::new();
+    for c in conditions {
+        if !seen.insert(c.episode_id.as_str()) {
+            return Err(RunError::Io {
+                path: cfg.out_dir.clone(),
+                message: format!(
+                    "episode id `{}` appears twice in the condition set; ids must be unique",
+                    c.episode_id
+                ),
+            }
+            .into());
+        }
+    }
+    let physics = LiftEnv::new(cfg.backend, false)
+        .map_err(|e| RunError::Sim(e.to_string()))?
+        .sim()
+        .physics_sha256();
     let mut jobs = Vec::new();
     let mut done: Vec<Option<R>> = Vec::new();
+    let mut reuse = Reuse::default();
+    let mut stale: Vec<(PathBuf, String)> = Vec::new();
     for (mi, m) in methods.iter().enumerate() {
         for (ci, c) in conditions.iter().enumerate() {
             let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
-            let existing = load_record::<R>(&path).filter(|r| {
-                let e = r.episode();
-                e.seed == c.seed && e.method == m.name
-            });
-            if let Some(r) = &existing {
-                let found = &r.episode().backend;
-                if found != cfg.backend.name() {
-                    return Err(RunError::Mixed {
-                        path,
-                        found: found.clone(),
-                        expected: cfg.backend.name().into(),
+            let want = expected_provenance(m, c, cfg, &physics);
+            let existing = if path.exists() {
+                match stored::<R>(&path, &want, &m.name) {
+                    Ok(r) => Some(r),
+                    Err(why) => {
+                        stale.push((path, why));
+                        None
                     }
-                    .into());
                 }
-                check(&path, r)?;
+            } else {
+                None
+            };
+            if existing.is_some() {
+                reuse.reused += 1;
             } else {
                 jobs.push((mi, ci));
             }
             done.push(existing);
         }
+    }
+    let mut reasons = BTreeMap::<String, usize>::new();
+    for (_, why) in &stale {
+        *reasons.entry(why.clone()).or_default() += 1;
+    }
+    if !stale.is_empty() && !cfg.replace {
+        let mut reasons: Vec<(String, usize)> = reasons.into_iter().collect();
+        reasons.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        return Err(RunError::Stale {
+            dir: cfg.out_dir.clone(),
+            total: stale.len(),
+            reasons,
+            example: stale[0].0.clone(),
+        }
+        .into());
+    }
+    reuse.new = jobs.len() - stale.len();
+    reuse.replaced = reasons;
+    if cfg.progress {
+        eprintln!("{label}: {reuse}");
     }
     let bar = if cfg.progress {
         ProgressBar::new(jobs.len() as u64)
@@ -205,7 +331,7 @@ where
     }
     let path = cfg.out_dir.join("episodes.jsonl");
     write_atomic(&path, jsonl.as_bytes()).map_err(|e| io_error(&path, e))?;
-    Ok(records)
+    Ok((records, reuse))
 }
 
 /// Runs every method on every condition (skipping finished episodes) and writes
@@ -215,22 +341,19 @@ pub fn run_protocol(
     conditions: &[Condition],
     cfg: &RunConfig,
 ) -> Result<Vec<EpisodeRecord>, RunError> {
-    run_resumable(
-        methods,
-        conditions,
-        cfg,
-        "running",
-        |_, _| Ok(()),
-        |env, m, ci| run_method(env, m, &conditions[ci], None),
-    )
+    run_resumable(methods, conditions, cfg, "running", |env, m, ci| {
+        run_method(env, m, &conditions[ci], &cfg.extra, None)
+    })
+    .map(|(records, _)| records)
 }
 
-/// One execution of method `m` on condition `c`: builds its policy and runs the episode,
-/// with `tactile_filter` (if any) between the physics and everything that reads touch.
+/// One execution of method `m` on condition `c`: builds its policy and runs the episode
+/// (`extra` goes into its provenance), with `tactile_filter` (if any) between the physics and everything that reads touch.
 pub fn run_method(
     env: &mut LiftEnv,
     m: &Method,
     c: &Condition,
+    extra: &BTreeMap<String, String>,
     tactile_filter: Option<&mut dyn TactileFilter>,
 ) -> Result<EpisodeRecord, RunError> {
     let mut policy = m.policy().map_err(|message| RunError::Policy {
@@ -244,6 +367,7 @@ pub fn run_method(
         RunOptions {
             group: Some(m.group.clone()),
             tactile_filter,
+            extra_provenance: extra.clone(),
             ..Default::default()
         },
     )

@@ -216,6 +216,12 @@ impl Policy for ModelAssisted {
     fn name(&self) -> String {
         self.name.clone()
     }
+    fn source(&self) -> vtlift_sim::provenance::PolicySource {
+        vtlift_sim::provenance::PolicySource::learned(
+            self.name.clone(),
+            vec![self.wm.checkpoint.clone()],
+        )
+    }
     fn reset(&mut self) {
         self.base = ReactiveBase::default();
     }

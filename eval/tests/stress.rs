@@ -222,10 +222,17 @@ fn an_all_zero_bank_leaves_every_record_unchanged() {
         ..StressConfig::study(BackendKind::Rapier, &out)
     };
     let s = stress::run_experiment(&ms, &conds, &constant_bank(0.0), &cfg).unwrap();
-    let clean = vtlift_eval::runner::read_episodes(&out.join("clean/episodes.jsonl")).unwrap();
+    let mut clean = vtlift_eval::runner::read_episodes(&out.join("clean/episodes.jsonl")).unwrap();
     // The stressed tree reads as plain episode records too.
-    let stressed = vtlift_eval::runner::read_episodes(&out.join("stress/episodes.jsonl")).unwrap();
+    let mut stressed =
+        vtlift_eval::runner::read_episodes(&out.join("stress/episodes.jsonl")).unwrap();
     assert_eq!(clean.len(), 4);
+    // The provenance differs by the bank only: it is an input of every stressed record.
+    for (c, s) in clean.iter_mut().zip(&mut stressed) {
+        let (pc, mut ps) = (c.provenance.take().unwrap(), s.provenance.take().unwrap());
+        assert!(ps.extra.remove("stress_bank").is_some());
+        assert_eq!(pc, ps);
+    }
     assert_eq!(
         clean, stressed,
         "identical records, trajectory hashes included"
@@ -267,10 +274,8 @@ fn the_same_blocks_are_shared_by_every_method_on_a_condition() {
     let conds = id_conditions(2);
     let bank = stress::SyntheticSpec::study_like(17).generate().unwrap();
     let cfg = RunConfig {
-        backend: BackendKind::Rapier,
-        out_dir: out.clone(),
         threads: 2,
-        progress: false,
+        ..RunConfig::new(BackendKind::Rapier, out.clone())
     };
     let recs = stress::run_stressed(&fixed_methods(), &conds, &bank, &cfg).unwrap();
     assert_eq!(recs.len(), 4);

@@ -3,40 +3,18 @@
 //! Writing goes to a temporary file in the target's directory, is flushed to disk and then
 //! renamed over the target, so a crash never leaves a half-written checkpoint. Reading is
 //! strict: every parameter and buffer must be present with dtype F32 and the model's shape,
-//! and the file may hold nothing else. Truncated or foreign files are reported as
+//! every value finite, and the file may hold nothing else. The bytes written are a function of
+//! the parameters and metadata alone. Truncated or foreign files are reported as
 //! [`Error::Format`]; nothing here panics on bad input.
 
-use std::borrow::Cow;
-use std::collections::{BTreeMap, HashMap};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::collections::BTreeMap;
+use std::path::Path;
 
-use safetensors::tensor::{Dtype, SafeTensors, View};
+use safetensors::tensor::{Dtype, SafeTensors};
 
 use crate::error::{Error, Result};
 use crate::nn::ParamStore;
 use crate::tensor::Tensor;
-
-struct F32View<'a>(&'a Tensor);
-
-impl View for F32View<'_> {
-    fn dtype(&self) -> Dtype {
-        Dtype::F32
-    }
-    fn shape(&self) -> &[usize] {
-        self.0.shape()
-    }
-    fn data(&self) -> Cow<'_, [u8]> {
-        let mut bytes = Vec::with_capacity(self.0.numel() * 4);
-        for v in self.0.data() {
-            bytes.extend_from_slice(&v.to_le_bytes());
-        }
-        Cow::Owned(bytes)
-    }
-    fn data_len(&self) -> usize {
-        self.0.numel() * 4
-    }
-}
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     move |source| Error::Io {
@@ -49,48 +27,44 @@ impl ParamStore {
     /// Writes every parameter and buffer to `path` (safetensors, F32, little-endian) with
     /// optional string `metadata`, atomically (temporary file + rename).
     pub fn save(&self, path: impl AsRef<Path>, metadata: &BTreeMap<String, String>) -> Result<()> {
-        let path = path.as_ref();
-        let tensors: Vec<(String, F32View<'_>)> = self
-            .named_tensors()
-            .map(|(n, t)| (n.to_string(), F32View(t)))
-            .collect();
-        let meta: Option<HashMap<String, String>> = if metadata.is_empty() {
-            None
-        } else {
-            Some(
-                metadata
-                    .iter()
-                    .map(|(k, v)| (k.clone(), v.clone()))
-                    .collect(),
-            )
-        };
-        let bytes = safetensors::tensor::serialize(tensors, meta).map_err(|e| Error::Format {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let file_name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "checkpoint".into());
-        let tmp = dir.join(format!(".{file_name}.tmp-{}", std::process::id()));
-        let write = || -> std::io::Result<()> {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(&bytes)?;
-            f.sync_all()?;
-            Ok(())
-        };
-        if let Err(e) = write() {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(io(&tmp)(e));
+        vtlift_files::write_atomic(path, &self.to_safetensors(metadata))?;
+        Ok(())
+    }
+
+    /// The safetensors bytes of this store: the same parameters and metadata always give
+    /// the same bytes (tensors in name order, header keys sorted), so two identical
+    /// trainings write identical files.
+    pub fn to_safetensors(&self, metadata: &BTreeMap<String, String>) -> Vec<u8> {
+        let mut tensors: Vec<(&str, &Tensor)> = self.named_tensors().collect();
+        tensors.sort_by(|a, b| a.0.cmp(b.0));
+        // serde_json's Map is ordered by key, so the header is canonical.
+        let mut header = serde_json::Map::new();
+        if !metadata.is_empty() {
+            header.insert("__metadata__".into(), serde_json::json!(metadata));
         }
-        std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            io(path)(e)
-        })
+        let mut offset = 0usize;
+        for (name, t) in &tensors {
+            let end = offset + t.numel() * 4;
+            header.insert(
+                name.to_string(),
+                serde_json::json!({"dtype": "F32", "shape": t.shape(), "data_offsets": [offset, end]}),
+            );
+            offset = end;
+        }
+        let mut head = serde_json::Value::Object(header).to_string().into_bytes();
+        // The data starts 8-byte aligned, as the format's reference writer pads it.
+        while head.len() % 8 != 0 {
+            head.push(b' ');
+        }
+        let mut bytes = Vec::with_capacity(8 + head.len() + offset);
+        bytes.extend_from_slice(&(head.len() as u64).to_le_bytes());
+        bytes.extend_from_slice(&head);
+        for (_, t) in &tensors {
+            for v in t.data() {
+                bytes.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        bytes
     }
 
     /// Reads `path` into this store's parameters and buffers (matched by name; shapes must
@@ -135,6 +109,15 @@ impl ParamStore {
                 return Err(Error::Format {
                     path: path.to_path_buf(),
                     reason: format!("tensor `{name}` has a short buffer"),
+                });
+            }
+            if let Some(k) = data.iter().position(|v| !v.is_finite()) {
+                return Err(Error::Format {
+                    path: path.to_path_buf(),
+                    reason: format!(
+                        "tensor `{name}` holds a non-finite value ({}) at element {k}",
+                        data[k]
+                    ),
                 });
             }
             staged.push((name.to_string(), data));

@@ -8,6 +8,9 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
+    /// A file could not be written (atomically) or hashed.
+    #[error(transparent)]
+    File(#[from] vtlift_files::FileError),
     /// A tensor's data length does not match its shape.
     #[error("tensor data has {got} elements but shape {shape:?} needs {expected}")]
     DataLength {

@@ -25,6 +25,23 @@ pub fn method_seed(suffix: Option<&str>) -> Option<u64> {
     suffix.map_or(Some(0), |s| s.parse().ok())
 }
 
+/// The [`FileHash`](vtlift_sim::provenance::FileHash) of a checkpoint a policy loaded, named
+/// `<its directory>/<file>` (e.g. `wm-vt-s0/model.safetensors`) so that the same models in
+/// another folder give the same provenance.
+pub fn checkpoint_hash(
+    file: &std::path::Path,
+) -> Result<vtlift_sim::provenance::FileHash, vtlift_files::FileError> {
+    let name = |p: Option<&std::path::Path>| {
+        p.and_then(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    Ok(vtlift_sim::provenance::FileHash {
+        path: format!("{}/{}", name(file.parent()), name(Some(file))),
+        sha256: vtlift_files::sha256_file(file)?,
+    })
+}
+
 /// Picks one of a learner's three presets by name (`study`, `quick`, `smoke`); the error
 /// names the unknown preset and the choices.
 pub fn preset_by_name<T>(name: &str, [study, quick, smoke]: [fn() -> T; 3]) -> Result<T, String> {

@@ -6,6 +6,7 @@ use crate::error::{Result, SimError};
 use crate::policy::{Frame, History, Policy, PolicyInput};
 use crate::protocol::outcome::Outcome;
 use crate::protocol::{self, CONTROL_END, FIRST_QUERY, HORIZON, TAKEOVER};
+use crate::provenance::Provenance;
 use serde::{Deserialize, Serialize};
 
 /// Forces seen during one 0.002 s substep.
@@ -34,6 +35,8 @@ pub struct Trajectory {
     pub actions: Vec<[f64; 7]>,
     /// 150 × 25 substep force samples.
     pub substeps: Vec<Vec<SubstepForces>>,
+    /// What produced it (absent in recordings of versions before provenance).
+    pub provenance: Option<Provenance>,
 }
 
 /// One line of `episodes.jsonl`: identity, outcomes and counters of one execution.
@@ -66,6 +69,9 @@ pub struct EpisodeRecord {
     pub params: Condition,
     /// FNV-1a hash of the numeric trajectory (observations and actions), hex.
     pub trajectory_hash: String,
+    /// What produced it (absent in records of versions before provenance).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
 }
 
 /// A change to the tactile stream the policy sees (not the physics), e.g. the stress test's
@@ -87,6 +93,9 @@ pub struct RunOptions<'a> {
     pub group: Option<String>,
     /// With `trajectory`, skip the camera (substep forces and numeric observations only).
     pub no_images: bool,
+    /// Further inputs that shape the run (e.g. a stress bank's fingerprint), recorded in
+    /// [`Provenance::extra`].
+    pub extra_provenance: std::collections::BTreeMap<String, String>,
 }
 
 /// An executed episode.
@@ -201,6 +210,14 @@ pub fn run_episode(
         obs.push(next);
     }
     let outcome = Outcome::of(&obs, condition.force_budget);
+    let backend = env.sim().backend().name();
+    let mut provenance = Provenance::new(
+        policy.source(),
+        condition,
+        backend,
+        &env.sim().physics_sha256(),
+    );
+    provenance.extra = opts.extra_provenance.clone();
     let record = EpisodeRecord {
         method: name.clone(),
         group: opts.group.clone().unwrap_or_else(|| name.clone()),
@@ -209,12 +226,13 @@ pub fn run_episode(
         seed: condition.seed,
         episode_id: condition.episode_id.clone(),
         geometry: condition.geometry.clone(),
-        backend: env.sim().backend().name().into(),
+        backend: backend.into(),
         outcome,
         guard_interventions: guards,
         model_fallbacks: fallbacks,
         params: condition.clone(),
         trajectory_hash: hash_trajectory(&obs, &actions),
+        provenance: Some(provenance),
     };
     let trajectory = opts.trajectory.then(|| Trajectory {
         condition: condition.clone(),
@@ -223,6 +241,7 @@ pub fn run_episode(
         observations: obs,
         actions,
         substeps,
+        provenance: record.provenance.clone(),
     });
     Ok(Episode { record, trajectory })
 }

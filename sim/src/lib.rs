@@ -21,6 +21,7 @@ pub mod mjcf;
 pub mod mujoco;
 pub mod policy;
 pub mod protocol;
+pub mod provenance;
 pub mod record;
 pub mod render;
 pub mod robot;

@@ -107,6 +107,11 @@ pub struct Reply {
 pub trait Policy: Send {
     /// The method name used in records (e.g. `script`, `ffb`, `reactive-guard`).
     fn name(&self) -> String;
+    /// Where its behaviour comes from (recorded in every record's provenance): a fixed
+    /// controller by default; learned policies list the checkpoints they loaded.
+    fn source(&self) -> crate::provenance::PolicySource {
+        crate::provenance::PolicySource::fixed(self.name())
+    }
     /// Called at the start of every episode.
     fn reset(&mut self) {}
     /// Whether the policy needs camera images (so the environment renders).

@@ -234,6 +234,19 @@ impl Sim {
         self.backend.as_ref()
     }
 
+    /// SHA-256 of everything that fixes this simulator's physics besides the condition and the
+    /// code: the engine and its parameters ([`Backend::parameters`]) and the robot description
+    /// (geometry, inertias, actuators, contact materials).
+    pub fn physics_sha256(&self) -> String {
+        let text = format!(
+            "{}\n{}\n{:?}",
+            self.backend.name(),
+            self.backend.parameters(),
+            self.model.description()
+        );
+        vtlift_files::sha256_hex(text.as_bytes())
+    }
+
     /// Mutable access to the backend (for tests and experiments that drive it directly).
     pub fn backend_mut(&mut self) -> &mut dyn Backend {
         self.backend.as_mut()

@@ -13,10 +13,9 @@
 //! assert!(t.to_markdown().contains("| Model+G - Reactive+G | +20.0 [+6.7, +33.4] |"));
 //! ```
 
-pub mod atomic;
 pub mod format;
 pub mod plot;
 pub mod table;
 
-pub use atomic::{write_atomic, ReportError, Result};
 pub use table::{latex_escape, Align, Table};
+pub use vtlift_files::{write_atomic, FileError as ReportError, Result};

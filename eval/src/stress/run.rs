@@ -71,13 +71,16 @@ pub enum StressError {
         message: String,
     },
     /// The output directory holds stressed records of another bank or backend.
-    #[error("{}: {message}; use another --out", path.display())]
+    #[error("{}: {message}; pass --replace to recompute, or use another --out", path.display())]
     Mixed {
         /// Offending record.
         path: PathBuf,
         /// What differs.
         message: String,
     },
+    /// The output holds records this run would not reproduce ([`RunError::Stale`]).
+    #[error(transparent)]
+    Stale(RunError),
     /// Clean and stressed records do not pair up, or the input is empty.
     #[error("{0}")]
     Pairing(String),
@@ -98,6 +101,8 @@ pub struct StressConfig {
     pub resamples: usize,
     /// Bootstrap seed (study: 20401010).
     pub bootstrap_seed: u64,
+    /// Recompute stored records of another provenance instead of refusing them.
+    pub replace: bool,
 }
 
 impl StressConfig {
@@ -110,15 +115,16 @@ impl StressConfig {
             progress: false,
             resamples: crate::stats::STUDY_RESAMPLES,
             bootstrap_seed: crate::stats::STUDY_BOOTSTRAP_SEED,
+            replace: false,
         }
     }
 
     fn run_config(&self, sub: &str) -> RunConfig {
         RunConfig {
-            backend: self.backend,
-            out_dir: self.out_dir.join(sub),
             threads: self.threads,
             progress: self.progress,
+            replace: self.replace,
+            ..RunConfig::new(self.backend, self.out_dir.join(sub))
         }
     }
 }
@@ -203,16 +209,7 @@ impl From<RunError> for StressError {
         match e {
             RunError::Sim(s) => StressError::Sim(s),
             RunError::Io { path, message } => StressError::Io { path, message },
-            RunError::Mixed {
-                path,
-                found,
-                expected,
-            } => StressError::Mixed {
-                path,
-                message: format!(
-                    "holds a record from backend `{found}`, this run uses `{expected}`"
-                ),
-            },
+            e @ RunError::Stale { .. } => StressError::Stale(e),
             RunError::Policy { method, message } => StressError::Policy { method, message },
             RunError::Episode {
                 method,
@@ -241,22 +238,14 @@ pub fn run_stressed(
         .iter()
         .map(|c| sample_blocks(bank, c.seed))
         .collect();
-    let check = |path: &Path, r: &StressRecord| {
-        if r.stress.bank == fingerprint {
-            Ok(())
-        } else {
-            Err(StressError::Mixed {
-                message: format!(
-                    "holds a record stressed with bank {}, this run's bank is {fingerprint}",
-                    r.stress.bank
-                ),
-                path: path.to_path_buf(),
-            })
-        }
-    };
-    run_resumable(methods, conditions, cfg, "stressed", check, |env, m, ci| {
+    // The bank is an input of every stressed record: a record of another bank is stale.
+    let mut cfg = cfg.clone();
+    cfg.extra
+        .insert("stress_bank".to_string(), fingerprint.clone());
+    let cfg = &cfg;
+    run_resumable(methods, conditions, cfg, "stressed", |env, m, ci| {
         let mut injector = ResidualInjector::new(&blocks[ci]);
-        let record = run_method(env, m, &conditions[ci], Some(&mut injector))?;
+        let record = run_method(env, m, &conditions[ci], &cfg.extra, Some(&mut injector))?;
         Ok(StressRecord {
             record,
             stress: StressInfo {
@@ -266,6 +255,7 @@ pub fn run_stressed(
             },
         })
     })
+    .map(|(records, _)| records)
 }
 
 /// Every condition's blocks, in condition order.
@@ -303,7 +293,7 @@ pub fn run_experiment(
     let manifest = out.join("bank.json");
     if let Ok(text) = std::fs::read_to_string(&manifest) {
         let old: Option<BankStats> = serde_json::from_str(&text).ok();
-        if let Some(old) = old.filter(|o| o.fingerprint != stats.fingerprint) {
+        if let Some(old) = old.filter(|o| o.fingerprint != stats.fingerprint && !cfg.replace) {
             return Err(StressError::Mixed {
                 path: manifest,
                 message: format!(

@@ -64,6 +64,7 @@ pub(crate) fn fake_trajectory(id: &str, split: &str, base: f64) -> Trajectory {
         observations,
         actions,
         substeps,
+        provenance: None,
     }
 }
 

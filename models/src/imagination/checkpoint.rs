@@ -3,7 +3,6 @@
 //! world model and to its BC initialisation.
 
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -152,6 +151,8 @@ pub struct LoadedActor {
     pub sidecar: ActorSidecar,
     /// The directory.
     pub dir: PathBuf,
+    /// The weights file read.
+    pub checkpoint: PathBuf,
 }
 
 fn fnv1a(h: &mut u64, bytes: &[u8]) {
@@ -185,28 +186,6 @@ pub fn fingerprint_params(ps: &ParamStore) -> String {
     format!("{h:016x}")
 }
 
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let write = || -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()
-    };
-    if let Err(e) = write() {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io_err(&tmp)(e));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io_err(path)(e)
-    })
-}
-
 fn bad(path: &Path, reason: impl Into<String>) -> ImaginationError {
     ImaginationError::Checkpoint {
         path: path.to_path_buf(),
@@ -236,7 +215,7 @@ pub fn save_actor_dir(
         ps.save(dir.join(file), &meta)?;
     }
     let text = serde_json::to_string_pretty(sidecar).map_err(|e| bad(&side, e.to_string()))?;
-    write_atomic(&side, text.as_bytes())
+    vtlift_files::write_atomic(&side, text.as_bytes()).map_err(Into::into)
 }
 
 /// Reads an actor directory (sidecar and `actor.safetensors`, strictly).
@@ -262,6 +241,7 @@ pub fn load_actor_dir(dir: &Path) -> Result<LoadedActor> {
         ps,
         sidecar,
         dir: dir.to_path_buf(),
+        checkpoint: dir.join(ACTOR_FILE),
     })
 }
 

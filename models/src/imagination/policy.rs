@@ -14,6 +14,7 @@ use std::path::Path;
 
 use vtlift_learning::{Graph, Par, ParamStore};
 use vtlift_sim::policy::{Policy, PolicyInput, Reply};
+use vtlift_sim::provenance::PolicySource;
 
 use super::checkpoint::{load_actor_dir, method_dir_name, Stage};
 use super::{ImaginationError, Result};
@@ -41,6 +42,7 @@ pub struct WmPolicy {
     wm_ps: ParamStore,
     actor: WmActor,
     actor_ps: ParamStore,
+    source: PolicySource,
 }
 
 impl WmPolicy {
@@ -61,10 +63,13 @@ impl WmPolicy {
             });
         }
         let wm = a.sidecar.world_model.load(dir)?;
-        Ok(Self::new(name, wm.wm, wm.ps, a.actor, a.ps))
+        let actor_hash = crate::checkpoint_hash(&a.checkpoint)?;
+        let mut p = Self::new(name, wm.wm, wm.ps, a.actor, a.ps);
+        p.source = PolicySource::learned(name, vec![actor_hash, wm.checkpoint]);
+        Ok(p)
     }
 
-    /// A policy from networks in memory.
+    /// A policy from networks in memory (its provenance names no checkpoint files).
     pub fn new(
         name: &str,
         wm: WorldModel,
@@ -78,6 +83,7 @@ impl WmPolicy {
             wm_ps,
             actor,
             actor_ps,
+            source: PolicySource::learned(name, Vec::new()),
         }
     }
 
@@ -99,6 +105,10 @@ impl WmPolicy {
 impl Policy for WmPolicy {
     fn name(&self) -> String {
         self.name.clone()
+    }
+
+    fn source(&self) -> PolicySource {
+        self.source.clone()
     }
 
     fn needs_rgb(&self) -> bool {

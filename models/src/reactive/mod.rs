@@ -74,6 +74,9 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ReactiveError {
+    /// A file could not be written (atomically) or hashed.
+    #[error(transparent)]
+    File(#[from] vtlift_files::FileError),
     /// A network entry point rejected its input.
     #[error(transparent)]
     Net(#[from] crate::nets::NetError),

@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use vtlift_learning::{Graph, Par, ParamStore};
 use vtlift_sim::policy::{Policy, PolicyInput, Reply};
+use vtlift_sim::provenance::PolicySource;
 use vtlift_sim::SimError;
 
 use super::train::{method_dir_name, FORMAT};
@@ -57,6 +58,7 @@ pub struct ReactivePolicy {
     actor: ReactiveActor,
     ps: ParamStore,
     modality: Modality,
+    source: PolicySource,
 }
 
 fn bad(path: &Path, reason: impl Into<String>) -> ReactiveError {
@@ -99,12 +101,15 @@ impl ReactivePolicy {
             ));
         }
         let (actor, mut ps) = ReactiveActor::new(0, modality.vision_only());
-        ps.load(dir.join("actor.safetensors"))?;
+        let checkpoint = dir.join("actor.safetensors");
+        ps.load(&checkpoint)?;
+        let source = PolicySource::learned(name, vec![crate::checkpoint_hash(&checkpoint)?]);
         Ok(Self {
             name: name.to_string(),
             actor,
             ps,
             modality,
+            source,
         })
     }
 
@@ -130,6 +135,10 @@ impl ReactivePolicy {
 impl Policy for ReactivePolicy {
     fn name(&self) -> String {
         self.name.clone()
+    }
+
+    fn source(&self) -> PolicySource {
+        self.source.clone()
     }
 
     fn needs_rgb(&self) -> bool {

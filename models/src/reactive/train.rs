@@ -62,31 +62,6 @@ fn sample(rng: &mut Rng, n: usize, batch: usize) -> Vec<usize> {
     (0..batch).map(|_| rng.index(n)).collect()
 }
 
-/// Writes `bytes` to `path` through a temporary file and a rename.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    use std::io::Write;
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.unwrap_or_default(),
-        std::process::id()
-    ));
-    let write = || -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()
-    };
-    if let Err(e) = write() {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io_err(&tmp)(e));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io_err(path)(e)
-    })
-}
-
 /// Creates `dir` and removes a stale sidecar, so the directory reads as incomplete until
 /// [`finish_dir`].
 fn start_dir(dir: &Path) -> Result<()> {
@@ -112,7 +87,7 @@ fn save(ps: &ParamStore, dir: &Path, file: &str, method: &str, role: &str) -> Re
 fn finish_dir(dir: &Path, sidecar: &Value) -> Result<()> {
     let text = serde_json::to_string_pretty(sidecar)
         .map_err(|e| ReactiveError::Data(format!("sidecar: {e}")))?;
-    write_atomic(&dir.join(SIDECAR), text.as_bytes())
+    vtlift_files::write_atomic(dir.join(SIDECAR), text.as_bytes()).map_err(Into::into)
 }
 
 fn val_mse(bc: &BcLearner<crate::nets::ReactiveActor>, data: &ReactiveData) -> Result<f64> {

@@ -1,7 +1,6 @@
 //! `model.safetensors` + `model.json`: saving and loading trained world models.
 
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -87,6 +86,8 @@ pub struct LoadedWorldModel {
     pub sidecar: WmSidecar,
     /// The directory it was read from.
     pub dir: PathBuf,
+    /// The checkpoint file's hash (for the provenance of policies built on it).
+    pub checkpoint: vtlift_sim::provenance::FileHash,
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WmError + '_ {
@@ -94,28 +95,6 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WmError + '_ {
         path: path.to_path_buf(),
         source,
     }
-}
-
-/// Writes `bytes` to `path` through a synced temporary file and a rename.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "file".into());
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let write = || -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()
-    };
-    if let Err(e) = write() {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(&tmp)(e));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(path)(e)
-    })
 }
 
 /// Writes `out/model.safetensors` and then `out/model.json` (both atomically; a directory
@@ -135,7 +114,7 @@ pub fn save_world_model(out: &Path, trained: &Trained) -> Result<()> {
         path: out.join(SIDECAR),
         reason: e.to_string(),
     })?;
-    write_atomic(&out.join(SIDECAR), json.as_bytes())
+    vtlift_files::write_atomic(out.join(SIDECAR), json.as_bytes()).map_err(Into::into)
 }
 
 /// Reads a world model from a directory holding `model.json` and its checkpoint (or from
@@ -167,18 +146,32 @@ pub fn load_world_model(path: &Path) -> Result<LoadedWorldModel> {
             sidecar.version
         )));
     }
+    let checkpoint = vtlift_files::resolve_inside(&dir, &sidecar.checkpoint)
+        .map_err(|e| bad(format!("`checkpoint`: {e}")))?;
     let (wm, mut ps) = WorldModel::new(0, sidecar.modality.vision_only());
-    let meta = ps.load(dir.join(&sidecar.checkpoint))?;
+    let meta = ps.load(&checkpoint)?;
     if meta.get("format").is_some_and(|f| f != FORMAT) {
         return Err(bad(format!(
             "checkpoint metadata format `{}`",
             meta["format"]
         )));
     }
+    if let Some(m) = meta
+        .get("modality")
+        .filter(|m| *m != sidecar.modality.name())
+    {
+        return Err(bad(format!(
+            "the sidecar says modality `{}` but {} says `{m}`",
+            sidecar.modality.name(),
+            checkpoint.display()
+        )));
+    }
+    let checkpoint = crate::checkpoint_hash(&checkpoint)?;
     Ok(LoadedWorldModel {
         wm,
         ps,
         sidecar,
         dir,
+        checkpoint,
     })
 }

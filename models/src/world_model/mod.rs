@@ -40,6 +40,9 @@ use vtlift_learning::ParamStore;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum WmError {
+    /// A file could not be written (atomically) or hashed.
+    #[error(transparent)]
+    File(#[from] vtlift_files::FileError),
     /// The dataset could not provide what training needs.
     #[error(transparent)]
     Data(#[from] DataError),

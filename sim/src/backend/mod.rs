@@ -92,6 +92,10 @@ pub trait Backend: Send {
     /// Engine name, e.g. `"rapier"`.
     fn name(&self) -> &'static str;
 
+    /// The engine's version and every setting that changes its physics, as text (hashed into
+    /// the physics fingerprint of every record, see [`crate::provenance`]).
+    fn parameters(&self) -> String;
+
     /// Rebuilds the scene for `condition`: robot at the reset posture with zero velocity, box at
     /// `cube_init` with the condition's size, mass, solid-box inertia and friction (also set on
     /// every finger geometry), finger actuators capped at `actuator_cap`, time 0.

@@ -674,6 +674,13 @@ impl Backend for RapierBackend {
         "rapier"
     }
 
+    fn parameters(&self) -> String {
+        format!(
+            "rapier3d 0.36.1 {}",
+            serde_json::to_string(&self.params).expect("parameters serialise")
+        )
+    }
+
     fn reset(&mut self, condition: &Condition) -> Result<()> {
         self.world = Some(self.build(condition)?);
         Ok(())

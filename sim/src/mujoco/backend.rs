@@ -147,6 +147,11 @@ impl Backend for MujocoBackend {
         "mujoco"
     }
 
+    fn parameters(&self) -> String {
+        // The scene's MuJoCo settings are all in the MJCF, which is code (behaviour version).
+        format!("mujoco {}", super::sim::MUJOCO_VERSION)
+    }
+
     fn reset(&mut self, condition: &Condition) -> Result<()> {
         self.model = Some(self.build(condition)?);
         Ok(())

@@ -212,6 +212,8 @@ pub struct RecordingSummary {
     pub backend: String,
     /// Whether the episode carries camera images.
     pub rendered: bool,
+    /// What produced it (absent in recordings of versions before provenance).
+    pub provenance: Option<crate::provenance::Provenance>,
     /// Observations (151 for the protocol).
     pub observations: usize,
     /// Actions (150).

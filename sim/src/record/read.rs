@@ -140,6 +140,7 @@ struct Header {
     method: String,
     backend: String,
     rendered: bool,
+    provenance: Option<crate::provenance::Provenance>,
 }
 
 fn read_metadata(bytes: &[u8], summary: &mcap::Summary, path: &Path) -> Result<Header> {
@@ -214,6 +215,12 @@ fn read_metadata(bytes: &[u8], summary: &mcap::Summary, path: &Path) -> Result<H
         method: key(ep, METADATA_EPISODE, "method")?,
         backend: key(ep, METADATA_EPISODE, "backend")?,
         rendered,
+        provenance: match ep.get("provenance") {
+            None => None,
+            Some(text) => {
+                Some(json::from_slice(text.as_bytes()).map_err(|e| malformed("provenance", e))?)
+            }
+        },
     })
 }
 
@@ -536,6 +543,7 @@ fn decode(bytes: &[u8], path: &Path, keep_images: bool) -> Result<(Trajectory, R
         method: header.method.clone(),
         backend: header.backend.clone(),
         rendered: header.rendered,
+        provenance: header.provenance.clone(),
         observations: OBSERVATIONS,
         actions: ACTIONS,
         substeps_per_action: SUBSTEPS,
@@ -550,6 +558,7 @@ fn decode(bytes: &[u8], path: &Path, keep_images: bool) -> Result<(Trajectory, R
         observations,
         actions,
         substeps,
+        provenance: header.provenance,
     };
     Ok((traj, summary))
 }

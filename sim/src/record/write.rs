@@ -187,18 +187,28 @@ fn encode(traj: &Trajectory, sink: BufWriter<File>, tmp: &Path) -> Result<File> 
     })
     .map_err(werr)?;
     let condition = serde_json::to_string(&traj.condition).expect("checked condition serialises");
+    let mut episode = BTreeMap::new();
+    if let Some(p) = &traj.provenance {
+        episode.insert(
+            "provenance".to_string(),
+            serde_json::to_string(p).expect("provenance serialises"),
+        );
+    }
     w.write_metadata(&Metadata {
         name: METADATA_EPISODE.into(),
-        metadata: BTreeMap::from([
-            ("condition".into(), condition),
-            ("episode_id".into(), traj.condition.episode_id.clone()),
-            ("method".into(), traj.method.clone()),
-            ("backend".into(), traj.backend.clone()),
-            ("rendered".into(), rendered.to_string()),
-            ("observations".into(), OBSERVATIONS.to_string()),
-            ("actions".into(), ACTIONS.to_string()),
-            ("substeps_per_action".into(), SUBSTEPS.to_string()),
-        ]),
+        metadata: episode
+            .into_iter()
+            .chain([
+                ("condition".into(), condition),
+                ("episode_id".into(), traj.condition.episode_id.clone()),
+                ("method".into(), traj.method.clone()),
+                ("backend".into(), traj.backend.clone()),
+                ("rendered".into(), rendered.to_string()),
+                ("observations".into(), OBSERVATIONS.to_string()),
+                ("actions".into(), ACTIONS.to_string()),
+                ("substeps_per_action".into(), SUBSTEPS.to_string()),
+            ])
+            .collect(),
     })
     .map_err(werr)?;
 

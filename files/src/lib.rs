@@ -1,14 +1,20 @@
-//! Atomic file writes: a reader sees the old file or the new one, never a partial file.
+//! vtlift's file infrastructure, one implementation each:
+//! * [`write_atomic`]: a reader sees the old file or the new one, never a partial file;
+//! * [`sha256_hex`] / [`sha256_file`]: content hashes for provenance (checkpoints,
+//!   conditions, physics parameters);
+//! * [`check_output_dir`]: an output folder is creatable and writable, checked before any
+//!   long work starts;
+//! * [`resolve_inside`]: a path read from a sidecar stays inside its folder.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// Errors of report output, with the path and operation that failed.
+/// Errors of file operations, with the path and operation that failed.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
-pub enum ReportError {
+pub enum FileError {
     /// A file-system operation failed.
     #[error("{op} {}: {source}", path.display())]
     Io {
@@ -22,11 +28,11 @@ pub enum ReportError {
     },
 }
 
-/// Shorthand for report results.
-pub type Result<T> = std::result::Result<T, ReportError>;
+/// Shorthand for file results.
+pub type Result<T> = std::result::Result<T, FileError>;
 
-fn io_err<'a>(op: &'static str, path: &'a Path) -> impl FnOnce(io::Error) -> ReportError + 'a {
-    move |source| ReportError::Io {
+fn io_err<'a>(op: &'static str, path: &'a Path) -> impl FnOnce(io::Error) -> FileError + 'a {
+    move |source| FileError::Io {
         op,
         path: path.to_path_buf(),
         source,
@@ -49,7 +55,7 @@ static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 /// `path` is left untouched. The new file gets default permissions, not the old file's.
 pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<()> {
     let path = path.as_ref();
-    let name = path.file_name().ok_or_else(|| ReportError::Io {
+    let name = path.file_name().ok_or_else(|| FileError::Io {
         op: "write",
         path: path.to_path_buf(),
         source: io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"),
@@ -77,6 +83,68 @@ pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// Lowercase hex SHA-256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    let digest = Sha256::digest(bytes);
+    let mut s = String::with_capacity(64);
+    for b in digest {
+        s.push_str(&format!("{b:02x}"));
+    }
+    s
+}
+
+/// Lowercase hex SHA-256 of the file at `path`.
+pub fn sha256_file(path: impl AsRef<Path>) -> Result<String> {
+    let path = path.as_ref();
+    let bytes = fs::read(path).map_err(io_err("read", path))?;
+    Ok(sha256_hex(&bytes))
+}
+
+/// Checks that `dir` can hold a run's output: it is (or can be created as) a directory and a
+/// file can be written in it. Creates it; call before any long work so a bad `--out` fails
+/// in milliseconds, not after hours.
+pub fn check_output_dir(dir: impl AsRef<Path>) -> Result<()> {
+    let dir = dir.as_ref();
+    if dir.exists() && !dir.is_dir() {
+        return Err(FileError::Io {
+            op: "use as output directory",
+            path: dir.to_path_buf(),
+            source: io::Error::new(
+                io::ErrorKind::AlreadyExists,
+                "it is a file, not a directory",
+            ),
+        });
+    }
+    fs::create_dir_all(dir).map_err(io_err("create directory", dir))?;
+    let (tmp, file) = create_temp(dir, "write-check")?;
+    drop(file);
+    fs::remove_file(&tmp).map_err(io_err("remove", &tmp))?;
+    Ok(())
+}
+
+/// `rel` (a path read from a file inside `dir`) joined onto `dir`, refused unless it is a
+/// plain relative path that stays inside `dir` (no root, no `..`, no drive prefix).
+pub fn resolve_inside(dir: impl AsRef<Path>, rel: &str) -> Result<PathBuf> {
+    use std::path::Component;
+    let dir = dir.as_ref();
+    let p = Path::new(rel);
+    let plain = !rel.is_empty()
+        && p.components()
+            .all(|c| matches!(c, Component::Normal(_) | Component::CurDir));
+    if !plain {
+        return Err(FileError::Io {
+            op: "resolve",
+            path: dir.join(rel),
+            source: io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("`{rel}` must be a relative path inside {}", dir.display()),
+            ),
+        });
+    }
+    Ok(dir.join(p))
+}
+
 fn create_temp(dir: &Path, name: &str) -> Result<(PathBuf, File)> {
     let pid = std::process::id();
     loop {
@@ -97,7 +165,7 @@ mod tests {
 
     /// A fresh scratch directory per test (removed at the end of each test).
     fn scratch(test: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("vtlift-report-{}-{test}", std::process::id()));
+        let d = std::env::temp_dir().join(format!("vtlift-files-{}-{test}", std::process::id()));
         let _ = fs::remove_dir_all(&d);
         fs::create_dir_all(&d).unwrap();
         d
@@ -157,5 +225,45 @@ mod tests {
     fn paths_without_a_file_name_are_rejected() {
         assert!(write_atomic("/", b"x").is_err());
         assert!(write_atomic("", b"x").is_err());
+    }
+
+    #[test]
+    fn sha256_matches_the_standard_vectors() {
+        assert_eq!(
+            sha256_hex(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+        assert_eq!(
+            sha256_hex(b""),
+            "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"
+        );
+    }
+
+    #[test]
+    fn output_dirs_that_are_files_are_refused() {
+        let d = scratch("outdir");
+        check_output_dir(d.join("new/nested")).unwrap();
+        assert!(d.join("new/nested").is_dir());
+        let f = d.join("a-file");
+        fs::write(&f, b"x").unwrap();
+        let e = check_output_dir(&f).unwrap_err().to_string();
+        assert!(e.contains("a-file") && e.contains("not a directory"), "{e}");
+        assert!(check_output_dir(f.join("below")).is_err());
+        assert!(leftovers(&d.join("new/nested")).is_empty());
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn sidecar_paths_stay_inside_their_folder() {
+        let d = Path::new("/models/wm-vt-s0");
+        assert_eq!(
+            resolve_inside(d, "model.safetensors").unwrap(),
+            d.join("model.safetensors")
+        );
+        assert_eq!(resolve_inside(d, "sub/x.bin").unwrap(), d.join("sub/x.bin"));
+        for bad in ["../../../etc/passwd", "/etc/passwd", "a/../../b", ""] {
+            let e = resolve_inside(d, bad).unwrap_err().to_string();
+            assert!(e.contains("relative path inside"), "{bad}: {e}");
+        }
     }
 }
