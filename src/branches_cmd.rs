@@ -29,6 +29,7 @@ pub struct BranchesArgs {
 }
 
 pub fn run(a: BranchesArgs) -> Result<()> {
+    vtlift_files::check_output_dir(&a.out)?;
     let conditions = vtlift_eval::conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
     let prefixes = a
         .prefixes

@@ -10,8 +10,8 @@ use vtlift_sim::policy;
 
 #[derive(Args)]
 pub struct DemoArgs {
-    /// Conditions per domain (from index 0).
-    #[arg(long, default_value_t = 1)]
+    /// Conditions per domain (from index 0; 1 to 30).
+    #[arg(long, default_value_t = 1, value_parser = crate::args::per_domain)]
     pub per_domain: usize,
     /// Physics engine: rapier or mujoco.
     #[arg(long, default_value = "rapier")]

@@ -31,6 +31,7 @@ pub fn run(a: DiffArgs) -> Result<()> {
             "`vtlift diff` compares against MuJoCo: rebuild with `--features mujoco` after `eval \"$(bash scripts/get_mujoco.sh)\"`"
         );
     }
+    vtlift_files::check_output_dir(&a.out)?;
     let ms = vtlift_eval::methods::resolve(&a.methods)?;
     let conds = vtlift_eval::conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
     let t0 = std::time::Instant::now();

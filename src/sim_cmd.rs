@@ -91,7 +91,7 @@ enum SimWhat {
         #[command(flatten)]
         scene: SceneArgs,
         /// Gripper rate while closing (−1..1; the study's script uses 0.15–1).
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, default_value_t = 1.0, value_parser = crate::args::gripper_rate)]
         rate: f64,
         /// Actions of closing and holding (20 Hz).
         #[arg(long, default_value_t = 20)]
@@ -104,8 +104,8 @@ enum SimWhat {
     Lift {
         #[command(flatten)]
         scene: SceneArgs,
-        /// Lift height of the grip site (m).
-        #[arg(long, default_value_t = 0.10)]
+        /// Lift height of the grip site (m, up to 0.25).
+        #[arg(long, default_value_t = 0.10, value_parser = crate::args::lift_height)]
         height: f64,
         /// Actions of holding after the lift.
         #[arg(long, default_value_t = 30)]

@@ -55,7 +55,7 @@ fn describe(b: &ResidualBank) -> String {
     let s = b.stats();
     format!(
         "{} bank: {} trajectories, {} frames, {} eligible with {} block starts; residual mean {:+.3} N, std {:.3} N, range [{:.3}, {:.3}] N; fingerprint {}\n  provenance: {}",
-        if s.synthetic { "SYNTHETIC" } else { "measured" },
+        if s.synthetic { "SYNTHETIC" } else { "declared measured (`synthetic: false` in the file)" },
         s.trajectories,
         s.frames,
         s.eligible,

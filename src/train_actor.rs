@@ -49,6 +49,7 @@ pub struct ActorArgs {
 }
 
 pub fn run(a: ActorArgs) -> anyhow::Result<()> {
+    vtlift_files::check_output_dir(&a.out)?;
     let stages: Vec<Stage> = match a.mode.as_str() {
         "bc" => vec![Stage::Bc],
         "rl" => vec![Stage::Rl],

@@ -45,6 +45,7 @@ pub struct ReactiveArgs {
 }
 
 pub fn run(a: ReactiveArgs) -> anyhow::Result<()> {
+    vtlift_files::check_output_dir(&a.out)?;
     let modality = Modality::parse(&a.modality)
         .with_context(|| format!("unknown modality `{}` (v, vt)", a.modality))?;
     let mut cfg = ReactiveConfig::preset(&a.preset)?;

@@ -50,6 +50,7 @@ fn fmt_terms(t: &vtlift_models::world_model::LossTerms) -> String {
 }
 
 pub fn run(a: WmArgs) -> anyhow::Result<()> {
+    vtlift_files::check_output_dir(&a.out)?;
     let modality = Modality::parse(&a.modality)
         .with_context(|| format!("unknown modality `{}` (vt, v)", a.modality))?;
     let config = WmConfig::preset(&a.preset)?;

@@ -373,9 +373,22 @@ fn domain_mean(g: &GroupOutcomes, d: Domain) -> Option<[f64; 3]> {
 
 /// Table 1: one row per group, J/L/V (%) per domain, with the study's row beneath when known.
 pub fn table1(groups: &BTreeMap<String, GroupOutcomes>, backend: &str) -> Table {
+    let per_domain: Vec<String> = Domain::ALL
+        .iter()
+        .map(|&d| {
+            let mut ns: Vec<usize> = groups
+                .values()
+                .map(|g| g.by_condition.keys().filter(|k| k.0 == d).count())
+                .collect();
+            ns.sort_unstable();
+            ns.dedup();
+            let ns: Vec<String> = ns.iter().map(|n| n.to_string()).collect();
+            format!("{} {}", d.name(), ns.join("/"))
+        })
+        .collect();
     let mut t = Table::new(
         format!("Executed outcomes (%), {backend}: J/L/V (joint success / strict lift / force violation)"),
-        "Learned groups average their seed policies within each condition, then conditions. Rows marked `study` are the study's Table 1 (MuJoCo 3.3.7, robosuite 1.5.1).",
+        format!("Each vtlift cell averages the conditions run in its domain ({}); the study's rows average 30 per domain. Learned groups average their seed policies within each condition, then conditions. Rows marked `study` are the study's Table 1 (MuJoCo 3.3.7, robosuite 1.5.1).", per_domain.join(", ")),
         ["Method", "source", "n", "ID", "Geometry OOD", "Physics OOD", "Combined OOD"],
     );
     t.label = "tab:control".into();
@@ -467,7 +480,7 @@ pub fn contrast_table(
 ) -> Table {
     let mut t = Table::new(
         "Joint-success contrasts: difference in percentage points [95% CI]",
-        "Paired environment bootstrap, 2,000 resamples, seed 20401010, identical draws across methods; pooled numbers stratified by domain. Not multiplicity adjusted.",
+        format!("Paired environment bootstrap, {resamples} resamples, seed {seed}, identical draws across methods; pooled numbers stratified by domain. Not multiplicity adjusted."),
         ["Contrast", "ID", "study ID", "Pooled", "study pooled"],
     );
     t.label = "tab:contrasts".into();

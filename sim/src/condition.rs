@@ -152,6 +152,20 @@ impl Condition {
                 why: why.into(),
             })
         };
+        if crate::protocol::sampler::geometry_half(&self.geometry).is_none() {
+            let keys: Vec<&str> = crate::protocol::sampler::GEOMETRIES
+                .iter()
+                .map(|(k, _)| *k)
+                .collect();
+            return Err(SimError::Data {
+                origin: format!("{} ({})", self.episode_id, self.seed),
+                message: format!(
+                    "unknown geometry `{}` (known: {})",
+                    self.geometry,
+                    keys.join(", ")
+                ),
+            });
+        }
         for (k, h) in self.half_size.iter().enumerate() {
             if !(h.is_finite() && *h > 0.0 && *h < 0.2) {
                 return bad(
@@ -272,6 +286,7 @@ pub fn parse_conditions_csv(text: &str, origin: &str) -> Result<Vec<Condition>> 
             .ok_or_else(|| data_err(1, format!("missing column `{c}`")))?;
     }
     let mut out = Vec::new();
+    let mut seen = std::collections::HashMap::new();
     for (ln, line) in lines {
         let line_no = ln + 1;
         let fields: Vec<&str> = line
@@ -322,7 +337,15 @@ pub fn parse_conditions_csv(text: &str, origin: &str) -> Result<Vec<Condition>> 
                 ))
             }
         };
-        let behavior = int(19)?;
+        let behavior = u8::try_from(int(19)?)
+            .ok()
+            .filter(|b| *b <= 3)
+            .ok_or_else(|| {
+                data_err(
+                    line_no,
+                    format!("column `behavior`: `{}` is not 0, 1, 2 or 3", get(19)),
+                )
+            })?;
         let c = Condition {
             split: get(0).to_string(),
             domain,
@@ -340,11 +363,26 @@ pub fn parse_conditions_csv(text: &str, origin: &str) -> Result<Vec<Condition>> 
             probe_amplitude: num(15)?,
             lift_height: num(16)?,
             grasp_offset: [num(17)?, num(18)?],
-            behavior: behavior.min(255) as u8,
+            behavior,
             cube_init: [num(20)?, num(21)?, num(22)?],
         };
         c.validate().map_err(|e| data_err(line_no, e.to_string()))?;
+        if let Some(first) = seen.insert(c.episode_id.clone(), line_no) {
+            return Err(data_err(
+                line_no,
+                format!(
+                    "episode_id `{}` already used on line {first}; ids must be unique",
+                    c.episode_id
+                ),
+            ));
+        }
         out.push(c);
+    }
+    if out.is_empty() {
+        return Err(data_err(
+            1,
+            "no conditions: the file has a header only".into(),
+        ));
     }
     Ok(out)
 }
@@ -423,5 +461,29 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("infeasible"), "{e}");
+        // Issue 15, defect 7: unknown geometry, duplicate ids, header only, behavior > 255.
+        let e = parse_conditions_csv(
+            &format!("{header}\n{}", row.replacen(",legacy_cube,", ",sphere,", 1)),
+            "u.csv",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("unknown geometry `sphere`"), "{e}");
+        let e = parse_conditions_csv(&format!("{header}\n{row}\n{row}"), "u.csv").unwrap_err();
+        assert!(
+            e.to_string().contains("u.csv:3") && e.to_string().contains("already used on line 2"),
+            "{e}"
+        );
+        let e = parse_conditions_csv(&format!("{header}\n"), "u.csv").unwrap_err();
+        assert!(e.to_string().contains("header only"), "{e}");
+        let mut fields: Vec<&str> = row.split(',').collect();
+        fields[19] = "256";
+        let e =
+            parse_conditions_csv(&format!("{header}\n{}", fields.join(",")), "u.csv").unwrap_err();
+        assert!(e.to_string().contains("`256` is not 0, 1, 2 or 3"), "{e}");
+        fields[19] = "0";
+        fields[4] = "18446744073709551616";
+        let e =
+            parse_conditions_csv(&format!("{header}\n{}", fields.join(",")), "u.csv").unwrap_err();
+        assert!(e.to_string().contains("column `seed`"), "{e}");
     }
 }

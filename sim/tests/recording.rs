@@ -510,3 +510,16 @@ fn atomic_write_replaces_only_on_success() {
     assert_eq!(names, vec![std::ffi::OsString::from("episode.mcap")]);
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Issue 15, defect 8: a full disk is reported with the OS's words, not the MCAP library's.
+#[test]
+fn a_full_disk_names_the_os_error() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        println!("SKIPPED: this system has no /dev/full to simulate a full disk");
+        return;
+    };
+    let e = record::write_mcap_into(rendered(), full, Path::new("/dev/full")).unwrap_err();
+    let text = e.to_string();
+    assert!(matches!(e, RecordError::Io { .. }), "{text}");
+    assert!(text.contains("No space left on device"), "{text}");
+}

@@ -24,7 +24,10 @@
 //! * `units` must be `"N"`: every residual is a normal-force error in newtons,
 //!   *prediction minus label*, one value per 20 Hz observation, in trajectory order.
 //! * `trajectories` is a non-empty array; each entry has a non-empty, unique `id`, its
-//!   length `frames` (≥ 1) and exactly `frames` finite `residuals`.
+//!   length `frames` (≥ 1) and exactly `frames` finite `residuals`, each within
+//!   ±[`MAX_RESIDUAL_N`] (100 N).
+//! * A bank whose `provenance` begins `SYNTHETIC` (what the generator writes) must say
+//!   `"synthetic": true`.
 //! * Unknown fields are rejected (a misspelled field is an error, not a silent default).
 //!
 //! Trajectories shorter than [`BLOCK_LEN`] (93) frames are kept, as in the study's bank
@@ -51,6 +54,9 @@ use std::path::Path;
 pub const FORMAT_TAG: &str = "vtlift-residual-bank";
 /// The file-format version this code reads and writes.
 pub const FORMAT_VERSION: u32 = 1;
+/// Largest residual magnitude a bank may hold (N): far beyond any sensor error at the
+/// study's forces (caps ≤ 20 N); a larger value is a unit or export mistake.
+pub const MAX_RESIDUAL_N: f64 = 100.0;
 /// Origin named in errors of banks built in memory.
 const MEMORY: &str = "<memory>";
 
@@ -199,6 +205,14 @@ impl ResidualBank {
                 message: "`provenance` is empty: say where the residuals come from".into(),
             });
         }
+        if !synthetic && provenance.trim_start().starts_with("SYNTHETIC") {
+            return Err(BankError::Format {
+                origin: origin.into(),
+                message: "`synthetic` is false but `provenance` says SYNTHETIC: a generated \
+                          bank cannot be declared measured"
+                    .into(),
+            });
+        }
         if trajectories.is_empty() {
             return Err(bank_err("the bank has no trajectories".into()));
         }
@@ -226,6 +240,16 @@ impl ResidualBank {
             if let Some((k, v)) = t.residuals.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                 return Err(err(format!(
                     "residual #{k} is {v}: residuals must be finite (N)"
+                )));
+            }
+            if let Some((k, v)) = t
+                .residuals
+                .iter()
+                .enumerate()
+                .find(|(_, v)| v.abs() > MAX_RESIDUAL_N)
+            {
+                return Err(err(format!(
+                    "residual #{k} is {v} N, beyond ±{MAX_RESIDUAL_N} N (a unit or export mistake?)"
                 )));
             }
         }

@@ -153,19 +153,36 @@ pub fn sample(
     Ok(c)
 }
 
-/// `count` new test conditions of `domain` with seeds `first_seed + i` and the protocol's
-/// geometry assignment (ID geometries cycle by index i % 3, OOD by i % 2).
+/// Most conditions one `sample_domain` call makes (a study domain has 30).
+pub const MAX_SAMPLES: usize = 100_000;
+
+/// `count` (1 to [`MAX_SAMPLES`]) new test conditions of `domain` with seeds
+/// `first_seed + i` and the protocol's geometry assignment (ID geometries cycle by index
+/// i % 3, OOD by i % 2). Their episode ids name the seed (`id_s20350000`), so that sets of
+/// different seeds, and the study's own `id_000 …`, never collide in one output folder.
 pub fn sample_domain(domain: Domain, first_seed: u64, count: usize) -> Result<Vec<Condition>> {
+    let bad = |message: String| SimError::Data {
+        origin: "sampler".into(),
+        message,
+    };
+    if count == 0 || count > MAX_SAMPLES {
+        return Err(bad(format!(
+            "sample count must be between 1 and {MAX_SAMPLES}, got {count}"
+        )));
+    }
+    if first_seed.checked_add(count as u64 - 1).is_none() {
+        return Err(bad(format!(
+            "seeds {first_seed} + {count} overflow 64 bits (largest seed {})",
+            u64::MAX
+        )));
+    }
     let geoms = domain_geometries(domain);
     (0..count)
         .map(|i| {
-            sample(
-                domain,
-                first_seed + i as u64,
-                Some(geoms[i % geoms.len()]),
-                "test",
-                i,
-            )
+            let seed = first_seed + i as u64;
+            let mut c = sample(domain, seed, Some(geoms[i % geoms.len()]), "test", i)?;
+            c.episode_id = format!("{}_s{seed}", domain.name());
+            Ok(c)
         })
         .collect()
 }
@@ -182,6 +199,29 @@ mod tests {
         assert_eq!(feasible_pairs(Domain::PhysicsOod, 6.0).len(), 3);
         assert_eq!(feasible_pairs(Domain::PhysicsOod, 12.0).len(), 6);
         assert_eq!(feasible_pairs(Domain::CombinedOod, 20.0).len(), 6);
+    }
+
+    #[test]
+    fn sample_ids_name_their_seed_and_counts_are_bounded() {
+        let a = sample_domain(Domain::Id, 20350000, 2).unwrap();
+        assert_eq!(a[0].episode_id, "id_s20350000");
+        assert_eq!(a[1].episode_id, "id_s20350001");
+        // Never the study's ids, so both can share an output folder.
+        assert!(crate::condition::study_test_conditions()
+            .iter()
+            .all(|c| c.episode_id != a[0].episode_id));
+        for (seed, count, what) in [
+            (0, 0, "between 1 and"),
+            (0, MAX_SAMPLES + 1, "between 1 and"),
+            (u64::MAX, 2, "overflow"),
+        ] {
+            let e = sample_domain(Domain::Id, seed, count).unwrap_err();
+            assert!(e.to_string().contains(what), "{e}");
+        }
+        assert_eq!(
+            sample_domain(Domain::Id, u64::MAX, 1).unwrap()[0].seed,
+            u64::MAX
+        );
     }
 
     #[test]

@@ -41,6 +41,14 @@ pub fn write_mcap(traj: &Trajectory, path: &Path) -> Result<()> {
     result
 }
 
+/// Encodes `traj` into an already open `file` (what [`write_mcap`] does between creating the
+/// temporary file and renaming it; `label` names the file in errors). For tests that direct
+/// a recording at a failing device such as `/dev/full`.
+pub fn write_mcap_into(traj: &Trajectory, file: File, label: &Path) -> Result<()> {
+    check(traj, label)?;
+    encode(traj, BufWriter::with_capacity(1 << 20, file), label).map(drop)
+}
+
 /// Best-effort `fsync` of the directory holding `path`, so the rename itself is durable.
 fn sync_dir(path: &Path) {
     let dir = match path.parent() {
@@ -147,9 +155,17 @@ fn check(traj: &Trajectory, path: &Path) -> Result<()> {
 
 /// Writes the MCAP stream and returns the underlying file, flushed.
 fn encode(traj: &Trajectory, sink: BufWriter<File>, tmp: &Path) -> Result<File> {
-    let werr = |source| RecordError::Write {
-        path: tmp.to_path_buf(),
-        source,
+    // The library's I/O variant hides the OS error ("No space left on device") in its
+    // source; report it as the I/O error it is.
+    let werr = |source| match source {
+        mcap::McapError::Io(source) => RecordError::Io {
+            path: tmp.to_path_buf(),
+            source,
+        },
+        source => RecordError::Write {
+            path: tmp.to_path_buf(),
+            source,
+        },
     };
     let options = mcap::WriteOptions::new()
         .compression(None)

@@ -159,6 +159,31 @@ fn header_errors() {
     assert!(s.contains("unitz"), "{s}");
     let s = load_err("{\"format\": ");
     assert!(s.contains("invalid JSON"), "{s}");
+    // Issue 15, defect 7: a generated bank cannot be relabelled as measured.
+    let s = load_err(
+        &good
+            .replace("\"synthetic\": true", "\"synthetic\": false")
+            .replace(
+                "\"provenance\": \"t\"",
+                "\"provenance\": \"SYNTHETIC seed 17\"",
+            ),
+    );
+    assert!(s.contains("cannot be declared measured"), "{s}");
+}
+
+#[test]
+fn implausible_residuals_are_rejected() {
+    let r = std::iter::once("1e6")
+        .chain(std::iter::repeat_n("0.1", 92))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let s = load_err(&doc(&format!(
+        r#"{{"id": "big", "frames": 93, "residuals": [{r}]}}"#
+    )));
+    assert!(
+        s.contains("big") && s.contains("residual #0") && s.contains("100 N"),
+        "{s}"
+    );
 }
 
 #[test]
