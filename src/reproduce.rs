@@ -8,9 +8,14 @@
 //! names `vtlift eval --models` reads), `eval/` (records, `episodes.jsonl`, Tables 1 and 3),
 //! `forecast/` (Table 2), `stages.json` (what ran, for how long) and `summary.md`.
 //!
-//! Reuse: a finished model (its sidecar exists) is never retrained, finished episodes are
-//! never rerun, and a stage logged as finished in `stages.json` is skipped. The tables are
-//! always rebuilt from `eval/episodes.jsonl`, so they show exactly what the records say.
+//! Reuse: `stages.json` logs, per stage, the SHA-256 of every file it produced and of the
+//! outputs of the stages it read. A stage is skipped only when it is logged complete, its
+//! inputs are unchanged and every logged file is on disk with its hash; a model directory is
+//! reused only when its files are the logged ones (a deleted or edited model is trained
+//! again; a killed run keeps the models it finished). Episodes and recordings are reused by
+//! their provenance (see `vtlift_sim::provenance`), and what the current code would not
+//! reproduce is recomputed. The tables are always rebuilt from `eval/episodes.jsonl`, so
+//! they show exactly what the records say.
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -20,6 +25,7 @@ use serde::{Deserialize, Serialize};
 use vtlift_eval::report::write_atomic;
 use vtlift_eval::{methods, runner};
 use vtlift_sim::condition::{study_test_conditions, Condition};
+use vtlift_sim::provenance::FileHash;
 
 #[derive(Args)]
 pub struct ReproduceArgs {
@@ -51,6 +57,15 @@ struct StageLog {
     produced: usize,
     /// Units it found finished and reused.
     reused: usize,
+    /// Whether every unit is done (a killed run leaves the units it finished logged).
+    #[serde(default)]
+    complete: bool,
+    /// SHA-256 over the outputs of the stages it read ([`Ctx::inputs_digest`]).
+    #[serde(default)]
+    inputs_sha256: String,
+    /// Every file it produced or reused, relative to `OUT`, with its SHA-256.
+    #[serde(default)]
+    outputs: Vec<FileHash>,
 }
 
 #[derive(Default, Serialize, Deserialize)]
@@ -108,33 +123,43 @@ impl Ctx {
     fn models(&self) -> PathBuf {
         self.out.join("models")
     }
-    fn finished(&self, name: &str) -> Option<&StageLog> {
+
+    fn rel(&self, p: &Path) -> String {
+        p.strip_prefix(&self.out)
+            .unwrap_or(p)
+            .to_string_lossy()
+            .replace('\\', "/")
+    }
+
+    fn log(&self, name: &str) -> Option<&StageLog> {
         self.stages.stages.iter().find(|s| s.name == name)
     }
-    /// Runs `body` unless the stage is logged as finished; logs it when it returns.
-    fn stage(
-        &mut self,
-        name: &str,
-        body: impl FnOnce(&Ctx) -> Result<(usize, usize)>,
-    ) -> Result<()> {
-        if let Some(s) = self.finished(name) {
-            eprintln!("== {name}: finished earlier ({:.1} s), reused", s.wall_s);
-            return Ok(());
+
+    /// SHA-256 over the logged outputs of the stages `names` (each finished by now).
+    fn inputs_digest(&self, names: &[&str]) -> String {
+        let mut text = String::new();
+        for n in names {
+            for f in self.log(n).map(|l| l.outputs.as_slice()).unwrap_or(&[]) {
+                text += &format!("{n}\t{}\t{}\n", f.path, f.sha256);
+            }
         }
-        eprintln!("== {name}");
-        let t0 = Instant::now();
-        let (produced, reused) = body(self).with_context(|| format!("stage `{name}`"))?;
-        let log = StageLog {
-            name: name.into(),
-            wall_s: t0.elapsed().as_secs_f64(),
-            produced,
-            reused,
-        };
-        eprintln!(
-            "== {name}: {produced} produced, {reused} reused, {:.1} s",
-            log.wall_s
-        );
-        self.stages.stages.push(log);
+        vtlift_files::sha256_hex(text.as_bytes())
+    }
+
+    /// Why the logged outputs `files` no longer hold (`None`: all present with their hashes).
+    fn changed(&self, files: &[FileHash]) -> Option<String> {
+        for f in files {
+            let p = self.out.join(&f.path);
+            match vtlift_files::sha256_file(&p) {
+                Err(_) => return Some(format!("{} is missing", f.path)),
+                Ok(h) if h != f.sha256 => return Some(format!("{} has changed", f.path)),
+                Ok(_) => {}
+            }
+        }
+        None
+    }
+
+    fn save(&self) -> Result<()> {
         let path = self.out.join("stages.json");
         write_atomic(
             &path,
@@ -142,6 +167,146 @@ impl Ctx {
         )?;
         Ok(())
     }
+
+    fn current(&mut self, name: &str) -> &mut StageLog {
+        self.stages
+            .stages
+            .iter_mut()
+            .find(|s| s.name == name)
+            .expect("stage begun")
+    }
+
+    /// Whether the unit directory `dir` of stage `name` is finished: its files are exactly
+    /// the ones logged for it, with their hashes (a missing, changed or never-logged file
+    /// means it is trained again).
+    fn unit_done(&self, name: &str, dir: &Path) -> bool {
+        let Some(log) = self.log(name) else {
+            return false;
+        };
+        let prefix = format!("{}/", self.rel(dir));
+        let logged: Vec<FileHash> = log
+            .outputs
+            .iter()
+            .filter(|f| f.path.starts_with(&prefix))
+            .cloned()
+            .collect();
+        !logged.is_empty()
+            && self.changed(&logged).is_none()
+            && unit_files(dir).len() == logged.len()
+    }
+
+    /// Logs the files of the finished unit directory `dir` of stage `name`.
+    fn unit_finished(&mut self, name: &str, dir: &Path) -> Result<()> {
+        let prefix = format!("{}/", self.rel(dir));
+        let mut hashes = Vec::new();
+        for f in unit_files(dir) {
+            hashes.push(FileHash {
+                path: self.rel(&f),
+                sha256: vtlift_files::sha256_file(&f)?,
+            });
+        }
+        let log = self.current(name);
+        log.outputs.retain(|f| !f.path.starts_with(&prefix));
+        log.outputs.extend(hashes);
+        log.outputs.sort();
+        self.save()
+    }
+
+    /// Runs stage `name` unless it is logged complete with the same inputs (the outputs of
+    /// the stages `inputs`) and every output it logged is on disk with its hash. `body`
+    /// logs its units ([`Ctx::unit_finished`]); `outputs(OUT)` lists further files to log
+    /// when it returns.
+    fn stage(
+        &mut self,
+        name: &str,
+        inputs: &[&str],
+        outputs: impl Fn(&Path) -> Vec<PathBuf>,
+        body: impl FnOnce(&mut Ctx) -> Result<(usize, usize)>,
+    ) -> Result<()> {
+        let digest = self.inputs_digest(inputs);
+        let why = match self.log(name) {
+            None => None,
+            Some(l) if l.inputs_sha256 != digest => {
+                Some("its inputs changed since it ran".to_string())
+            }
+            Some(l) if !l.complete => Some("an earlier run stopped inside it".to_string()),
+            Some(l) => self.changed(&l.outputs),
+        };
+        if let (Some(l), None) = (self.log(name), &why) {
+            eprintln!(
+                "== {name}: finished earlier ({:.1} s), outputs verified, reused",
+                l.wall_s
+            );
+            return Ok(());
+        }
+        match &why {
+            Some(w) => eprintln!("== {name}: running again ({w})"),
+            None => eprintln!("== {name}"),
+        }
+        // A log of other inputs describes units that no longer count.
+        if self.log(name).is_some_and(|l| l.inputs_sha256 != digest) {
+            self.stages.stages.retain(|s| s.name != name);
+        }
+        if self.log(name).is_none() {
+            self.stages.stages.push(StageLog {
+                name: name.into(),
+                wall_s: 0.0,
+                produced: 0,
+                reused: 0,
+                complete: false,
+                inputs_sha256: digest,
+                outputs: Vec::new(),
+            });
+        }
+        self.current(name).complete = false;
+        let t0 = Instant::now();
+        let (produced, reused) = body(self).with_context(|| format!("stage `{name}`"))?;
+        let mut extra = Vec::new();
+        for f in outputs(&self.out) {
+            extra.push(FileHash {
+                path: self.rel(&f),
+                sha256: vtlift_files::sha256_file(&f)?,
+            });
+        }
+        let wall_s = t0.elapsed().as_secs_f64();
+        let log = self.current(name);
+        log.outputs
+            .retain(|f| !extra.iter().any(|e| e.path == f.path));
+        log.outputs.extend(extra);
+        log.outputs.sort();
+        (log.wall_s, log.produced, log.reused, log.complete) = (wall_s, produced, reused, true);
+        eprintln!("== {name}: {produced} produced, {reused} reused, {wall_s:.1} s");
+        self.save()
+    }
+}
+
+/// The files of a unit directory that identify it: all but the wall-clock timings.
+fn unit_files(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .filter(|p| p.is_file())
+                .filter(|p| !p.to_string_lossy().ends_with(".timing.json"))
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+/// The files directly in `dir` with extension `ext`, sorted.
+fn files_with(dir: &Path, ext: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == ext))
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
 }
 
 /// The test conditions of a preset: the first `per_domain` of each domain.
@@ -189,144 +354,199 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     };
     let lp = plan.learner_preset;
 
-    ctx.stage("collect", |c| {
-        let conds = crate::protocol_cmd::collection_conditions(&c.preset)?;
-        let before = count_files(&c.data(), "mcap");
-        let recs =
-            vtlift_eval::collect::collect(&conds, &c.data(), backend, c.threads, !c.quiet, true)
-                .map_err(anyhow::Error::msg)?;
-        Ok((recs.len().saturating_sub(before), before.min(recs.len())))
-    })?;
+    ctx.stage(
+        "collect",
+        &[],
+        |out| files_with(&out.join("data"), "mcap"),
+        |c| {
+            let conds = crate::protocol_cmd::collection_conditions(&c.preset)?;
+            let before = count_files(&c.data(), "mcap");
+            let recs = vtlift_eval::collect::collect(
+                &conds,
+                &c.data(),
+                backend,
+                c.threads,
+                !c.quiet,
+                true,
+            )
+            .map_err(anyhow::Error::msg)?;
+            Ok((recs.len().saturating_sub(before), before.min(recs.len())))
+        },
+    )?;
 
-    ctx.stage("world models", |c| {
-        let mut n = (0, 0);
-        for m in MODALITIES {
-            for s in SEEDS {
-                let dir = c.models().join(format!("wm-{m}-s{s}"));
-                if dir.join("model.json").exists() {
-                    n.1 += 1;
-                    continue;
+    ctx.stage(
+        "world models",
+        &["collect"],
+        |_| Vec::new(),
+        |c| {
+            let mut n = (0, 0);
+            for m in MODALITIES {
+                for s in SEEDS {
+                    let dir = c.models().join(format!("wm-{m}-s{s}"));
+                    if c.unit_done("world models", &dir) {
+                        n.1 += 1;
+                        continue;
+                    }
+                    crate::train_wm::run(crate::train_wm::WmArgs {
+                        modality: m.into(),
+                        seed: s,
+                        data: c.data(),
+                        out: dir.clone(),
+                        preset: lp.into(),
+                        threads: c.threads,
+                        profile_updates: None,
+                        quiet: c.quiet,
+                    })?;
+                    c.unit_finished("world models", &dir)?;
+                    n.0 += 1;
                 }
-                crate::train_wm::run(crate::train_wm::WmArgs {
-                    modality: m.into(),
-                    seed: s,
-                    data: c.data(),
-                    out: dir,
-                    preset: lp.into(),
-                    threads: c.threads,
-                    profile_updates: None,
-                    quiet: c.quiet,
-                })?;
-                n.0 += 1;
             }
-        }
-        Ok(n)
-    })?;
+            Ok(n)
+        },
+    )?;
 
-    ctx.stage("imagined actors", |c| {
-        let mut n = (0, 0);
-        for m in MODALITIES {
-            for s in SEEDS {
-                let done = |stage: &str| {
-                    c.models()
-                        .join(format!("wm-{stage}-{m}-s{s}"))
-                        .join("actor.json")
-                        .exists()
-                };
-                let mode = match (done("bc"), done("rl")) {
-                    (true, true) => {
+    const ACTORS: &str = "imagined actors";
+    ctx.stage(
+        ACTORS,
+        &["collect", "world models"],
+        |_| Vec::new(),
+        |c| {
+            let mut n = (0, 0);
+            for m in MODALITIES {
+                for s in SEEDS {
+                    let dir = |stage: &str| c.models().join(format!("wm-{stage}-{m}-s{s}"));
+                    let (bc, rl) = (dir("bc"), dir("rl"));
+                    let mode = match (c.unit_done(ACTORS, &bc), c.unit_done(ACTORS, &rl)) {
+                        (true, true) => {
+                            n.1 += 2;
+                            continue;
+                        }
+                        (true, false) => {
+                            n.1 += 1;
+                            n.0 += 1;
+                            "rl"
+                        }
+                        _ => {
+                            n.0 += 2;
+                            "both"
+                        }
+                    };
+                    crate::train_actor::run(crate::train_actor::ActorArgs {
+                        wm: c.models().join(format!("wm-{m}-s{s}")),
+                        mode: mode.into(),
+                        seed: s,
+                        data: c.data(),
+                        out: c.models(),
+                        bc: None,
+                        preset: lp.into(),
+                        threads: c.threads,
+                        profile_updates: None,
+                        quiet: c.quiet,
+                    })?;
+                    c.unit_finished(ACTORS, &bc)?;
+                    c.unit_finished(ACTORS, &rl)?;
+                }
+            }
+            Ok(n)
+        },
+    )?;
+
+    const REACTIVE: &str = "reactive BC + IQL";
+    ctx.stage(
+        REACTIVE,
+        &["collect"],
+        |_| Vec::new(),
+        |c| {
+            let mut n = (0, 0);
+            for m in MODALITIES {
+                for s in SEEDS {
+                    let dirs =
+                        ["bc", "iql"].map(|algo| c.models().join(format!("{algo}-{m}-s{s}")));
+                    if dirs.iter().all(|d| c.unit_done(REACTIVE, d)) {
                         n.1 += 2;
                         continue;
                     }
-                    (true, false) => {
-                        n.1 += 1;
-                        n.0 += 1;
-                        "rl"
+                    crate::train_reactive::run(crate::train_reactive::ReactiveArgs {
+                        modality: m.into(),
+                        seed: s,
+                        data: c.data(),
+                        out: c.models(),
+                        preset: lp.into(),
+                        threads: c.threads,
+                        bc_updates: None,
+                        iql_updates: None,
+                        batch: None,
+                        quiet: c.quiet,
+                    })?;
+                    for d in &dirs {
+                        c.unit_finished(REACTIVE, d)?;
                     }
-                    _ => {
-                        n.0 += 2;
-                        "both"
-                    }
-                };
-                crate::train_actor::run(crate::train_actor::ActorArgs {
-                    wm: c.models().join(format!("wm-{m}-s{s}")),
-                    mode: mode.into(),
-                    seed: s,
-                    data: c.data(),
-                    out: c.models(),
-                    bc: None,
-                    preset: lp.into(),
-                    threads: c.threads,
-                    profile_updates: None,
-                    quiet: c.quiet,
-                })?;
-            }
-        }
-        Ok(n)
-    })?;
-
-    ctx.stage("reactive BC + IQL", |c| {
-        let mut n = (0, 0);
-        for m in MODALITIES {
-            for s in SEEDS {
-                let done = ["bc", "iql"].iter().all(|algo| {
-                    c.models()
-                        .join(format!("{algo}-{m}-s{s}"))
-                        .join("reactive.json")
-                        .exists()
-                });
-                if done {
-                    n.1 += 2;
-                    continue;
+                    n.0 += 2;
                 }
-                crate::train_reactive::run(crate::train_reactive::ReactiveArgs {
-                    modality: m.into(),
-                    seed: s,
-                    data: c.data(),
-                    out: c.models(),
-                    preset: lp.into(),
-                    threads: c.threads,
-                    bc_updates: None,
-                    iql_updates: None,
-                    batch: None,
-                    quiet: c.quiet,
-                })?;
-                n.0 += 2;
             }
-        }
-        Ok(n)
-    })?;
+            Ok(n)
+        },
+    )?;
 
     let eval_dir = out.join("eval");
-    ctx.stage("evaluate 34 policies", |c| {
-        let ms = methods::resolve_with("study", Some(&c.models()))?;
-        let conds = test_conditions(plan.per_domain);
-        let before = count_files(&eval_dir.join("records"), "json");
-        // reproduce owns its folder: what the current code and models would not reproduce
-        // is recomputed.
-        let cfg = runner::RunConfig {
-            threads: c.threads,
-            progress: !c.quiet,
-            replace: true,
-            ..runner::RunConfig::new(backend, eval_dir.clone())
-        };
-        let recs = runner::run_protocol(&ms, &conds, &cfg)?;
-        Ok((recs.len().saturating_sub(before), before.min(recs.len())))
-    })?;
+    let records_of = |out: &Path| {
+        let mut v = Vec::new();
+        let records = out.join("eval").join("records");
+        let mut methods: Vec<PathBuf> = std::fs::read_dir(&records)
+            .map(|rd| rd.flatten().map(|e| e.path()).collect())
+            .unwrap_or_default();
+        methods.sort();
+        for m in methods {
+            v.extend(files_with(&m, "json"));
+        }
+        v
+    };
+    ctx.stage(
+        "evaluate 34 policies",
+        &["world models", ACTORS, REACTIVE],
+        records_of,
+        |c| {
+            let ms = methods::resolve_with("study", Some(&c.models()))?;
+            let conds = test_conditions(plan.per_domain);
+            // reproduce owns its folder: what the current code and models would not
+            // reproduce is recomputed.
+            let cfg = runner::RunConfig {
+                threads: c.threads,
+                progress: !c.quiet,
+                replace: true,
+                ..runner::RunConfig::new(backend, eval_dir.clone())
+            };
+            let (_, reuse) = runner::run_protocol_counted(&ms, &conds, &cfg)?;
+            Ok((
+                reuse.new + reuse.replaced.values().sum::<usize>(),
+                reuse.reused,
+            ))
+        },
+    )?;
 
     let forecast_dir = out.join("forecast");
-    ctx.stage("forecast", |c| {
-        crate::forecast_cmd::run(crate::forecast_cmd::ForecastArgs {
-            models: c.models(),
-            data: c.data(),
-            test_data: None,
-            out: forecast_dir.clone(),
-            preset: lp.into(),
-            threads: c.threads,
-            quiet: c.quiet,
-        })?;
-        Ok((1, 0))
-    })?;
+    ctx.stage(
+        "forecast",
+        &["collect", "world models"],
+        |out| {
+            ["table2.md", "table2.csv", "forecast.json"]
+                .iter()
+                .map(|f| out.join("forecast").join(f))
+                .collect()
+        },
+        |c| {
+            crate::forecast_cmd::run(crate::forecast_cmd::ForecastArgs {
+                models: c.models(),
+                data: c.data(),
+                test_data: None,
+                out: forecast_dir.clone(),
+                preset: lp.into(),
+                threads: c.threads,
+                quiet: c.quiet,
+            })?;
+            Ok((1, 0))
+        },
+    )?;
 
     // Tables 1 and 3 from the records as they are on disk now.
     eprintln!("== tables");

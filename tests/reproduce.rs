@@ -103,5 +103,25 @@ fn smoke_preset_runs_every_stage_and_tables_follow_the_records() {
     let id_cell = |row: &str| row.split('|').nth(4).unwrap().trim().to_string();
     let j = |cell: &str| cell.split('/').next().unwrap().parse::<f64>().unwrap();
     assert_eq!((j(&id_cell(&before)) - j(&id_cell(&after))).abs(), 100.0);
+
+    // Issue 15: a deleted model is noticed although `stages.json` says done; only it is
+    // trained again, to the same bytes, so the stages that read it stay valid.
+    let ckpt = out.join("models/wm-vt-s0/model.safetensors");
+    let bytes = std::fs::read(&ckpt).unwrap();
+    std::fs::remove_file(&ckpt).unwrap();
+    let (_, log3) = reproduce(&out);
+    assert!(
+        log3.contains("world models: running again (models/wm-vt-s0/model.safetensors is missing)"),
+        "{log3}"
+    );
+    assert!(
+        log3.contains("world models: 1 produced, 5 reused"),
+        "{log3}"
+    );
+    assert_eq!(log3.matches("finished earlier").count(), 5, "{log3}");
+    assert!(
+        std::fs::read(&ckpt).unwrap() == bytes,
+        "retraining is deterministic"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }

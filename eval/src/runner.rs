@@ -334,17 +334,25 @@ where
     Ok((records, reuse))
 }
 
-/// Runs every method on every condition (skipping finished episodes) and writes
+/// Runs every method on every condition (reusing matching stored records) and writes
 /// `episodes.jsonl`. Returns the records in protocol order (methods outer, conditions inner).
 pub fn run_protocol(
     methods: &[Method],
     conditions: &[Condition],
     cfg: &RunConfig,
 ) -> Result<Vec<EpisodeRecord>, RunError> {
+    run_protocol_counted(methods, conditions, cfg).map(|(records, _)| records)
+}
+
+/// [`run_protocol`], also saying how many records were reused, new and recomputed.
+pub fn run_protocol_counted(
+    methods: &[Method],
+    conditions: &[Condition],
+    cfg: &RunConfig,
+) -> Result<(Vec<EpisodeRecord>, Reuse), RunError> {
     run_resumable(methods, conditions, cfg, "running", |env, m, ci| {
         run_method(env, m, &conditions[ci], &cfg.extra, None)
     })
-    .map(|(records, _)| records)
 }
 
 /// One execution of method `m` on condition `c`: builds its policy and runs the episode

@@ -243,3 +243,56 @@ fn duplicate_names_are_rejected() {
         Err(Error::DuplicateName(_))
     ));
 }
+
+/// Issue 15, defect 3: one NaN in a weight is refused at load, naming tensor and element.
+#[test]
+fn non_finite_weights_are_refused_naming_the_tensor() {
+    let d = dir().join("nan");
+    std::fs::create_dir_all(&d).unwrap();
+    for (bad, what) in [(f32::NAN, "NaN"), (f32::INFINITY, "inf")] {
+        let mut ps = store();
+        let w = ps.id("encoder.fusion.0.weight").unwrap();
+        let mut t = Tensor::from_fn(&[3, 2], |i| i as f32);
+        t.data_mut()[4] = bad;
+        ps.set_value(w, t).unwrap();
+        let path = d.join(format!("{what}.safetensors"));
+        ps.save(&path, &BTreeMap::new()).unwrap();
+        let mut fresh = store();
+        let e = fresh.load(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("encoder.fusion.0.weight") && e.contains("element 4"),
+            "{e}"
+        );
+        // The store is unchanged.
+        for ((_, a), (_, b)) in fresh.named_tensors().zip(store().named_tensors()) {
+            assert_eq!(a, b);
+        }
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Issue 15, defect 4: saving the same store and metadata twice gives the same bytes (the
+/// metadata used to be written in hash-map order, which differs between maps).
+#[test]
+fn checkpoint_bytes_are_deterministic() {
+    let ps = store();
+    let meta = BTreeMap::from([
+        ("format".to_string(), "x".to_string()),
+        ("modality".to_string(), "vt".to_string()),
+        ("seed".to_string(), "1".to_string()),
+        ("step".to_string(), "7".to_string()),
+    ]);
+    let d = dir().join("det");
+    std::fs::create_dir_all(&d).unwrap();
+    let files: Vec<Vec<u8>> = (0..8)
+        .map(|k| {
+            let p = d.join(format!("m{k}.safetensors"));
+            ps.save(&p, &meta).unwrap();
+            assert_eq!(read_metadata(&p).unwrap(), meta);
+            std::fs::read(&p).unwrap()
+        })
+        .collect();
+    assert!(files.iter().all(|f| *f == files[0]));
+    assert_eq!(files[0], ps.to_safetensors(&meta));
+    std::fs::remove_dir_all(&d).unwrap();
+}

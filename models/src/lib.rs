@@ -6,6 +6,7 @@ pub mod data;
 pub mod imagination;
 pub mod nets;
 pub mod reactive;
+pub mod sidecar;
 pub mod world_model;
 
 /// Splits a method name's training-seed suffix: `iql-vt-s2` → (`iql-vt`, Some("2")); a name

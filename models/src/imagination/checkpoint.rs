@@ -134,9 +134,12 @@ pub struct ActorSidecar {
     pub eval_rl: Option<ImaginedEval>,
     /// Parameter counts (`actor`, and `value`, `target_value` for RL).
     pub param_counts: BTreeMap<String, usize>,
-    /// Wall time of this stage, encoding included (s).
+    /// Wall time of this stage, encoding included (s; in `actor.timing.json`, see
+    /// [`crate::sidecar`]).
+    #[serde(default)]
     pub wall_s: f64,
-    /// Mean wall time of one update (s).
+    /// Mean wall time of one update (s; in `actor.timing.json`).
+    #[serde(default)]
     pub mean_update_s: f64,
 }
 
@@ -214,21 +217,19 @@ pub fn save_actor_dir(
         )]);
         ps.save(dir.join(file), &meta)?;
     }
-    let text = serde_json::to_string_pretty(sidecar).map_err(|e| bad(&side, e.to_string()))?;
-    vtlift_files::write_atomic(&side, text.as_bytes()).map_err(Into::into)
+    crate::sidecar::write_sidecar(&side, sidecar).map_err(|e| bad(&side, e))
 }
 
 /// Reads an actor directory (sidecar and `actor.safetensors`, strictly).
 pub fn load_actor_dir(dir: &Path) -> Result<LoadedActor> {
     let side = dir.join(SIDECAR);
-    let text = std::fs::read_to_string(&side).map_err(|e| {
-        bad(
+    if !side.is_file() {
+        return Err(bad(
             &side,
-            format!("cannot read the sidecar ({e}); is the run complete?"),
-        )
-    })?;
-    let value: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| bad(&side, format!("not JSON: {e}")))?;
+            "cannot read the sidecar (missing); is the run complete?",
+        ));
+    }
+    let value = crate::sidecar::read_sidecar(&side).map_err(|e| bad(&side, e))?;
     if value.get("format").and_then(|f| f.as_str()) != Some(FORMAT) {
         return Err(bad(&side, format!("`format` is not \"{FORMAT}\"")));
     }

@@ -85,9 +85,8 @@ fn save(ps: &ParamStore, dir: &Path, file: &str, method: &str, role: &str) -> Re
 }
 
 fn finish_dir(dir: &Path, sidecar: &Value) -> Result<()> {
-    let text = serde_json::to_string_pretty(sidecar)
-        .map_err(|e| ReactiveError::Data(format!("sidecar: {e}")))?;
-    vtlift_files::write_atomic(dir.join(SIDECAR), text.as_bytes()).map_err(Into::into)
+    crate::sidecar::write_sidecar(&dir.join(SIDECAR), sidecar)
+        .map_err(|e| ReactiveError::Data(format!("sidecar: {e}")))
 }
 
 fn val_mse(bc: &BcLearner<crate::nets::ReactiveActor>, data: &ReactiveData) -> Result<f64> {

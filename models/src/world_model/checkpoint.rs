@@ -67,9 +67,11 @@ pub struct WmSidecar {
     pub best_val_selection: f64,
     /// The validation curve.
     pub curve: Vec<EpochRecord>,
-    /// Wall time of training (s).
+    /// Wall time of training (s; kept in `model.timing.json`, see [`crate::sidecar`]).
+    #[serde(default)]
     pub wall_time_s: f64,
-    /// Mean wall time of one update, batch assembly included (s).
+    /// Mean wall time of one update, batch assembly included (s; in `model.timing.json`).
+    #[serde(default)]
     pub mean_update_s: f64,
     /// The checkpoint's file name, relative to the sidecar.
     pub checkpoint: String,
@@ -110,11 +112,12 @@ pub fn save_world_model(out: &Path, trained: &Trained) -> Result<()> {
         ("seed".to_string(), trained.sidecar.seed.to_string()),
     ]);
     trained.ps.save(out.join(CHECKPOINT), &meta)?;
-    let json = serde_json::to_string_pretty(&trained.sidecar).map_err(|e| WmError::Sidecar {
-        path: out.join(SIDECAR),
-        reason: e.to_string(),
-    })?;
-    vtlift_files::write_atomic(out.join(SIDECAR), json.as_bytes()).map_err(Into::into)
+    crate::sidecar::write_sidecar(&out.join(SIDECAR), &trained.sidecar).map_err(|reason| {
+        WmError::Sidecar {
+            path: out.join(SIDECAR),
+            reason,
+        }
+    })
 }
 
 /// Reads a world model from a directory holding `model.json` and its checkpoint (or from
@@ -130,12 +133,12 @@ pub fn load_world_model(path: &Path) -> Result<LoadedWorldModel> {
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("."));
-    let text = std::fs::read_to_string(&sidecar_path).map_err(io(&sidecar_path))?;
+    std::fs::metadata(&sidecar_path).map_err(io(&sidecar_path))?;
     let bad = |reason: String| WmError::Sidecar {
         path: sidecar_path.clone(),
         reason,
     };
-    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let value = crate::sidecar::read_sidecar(&sidecar_path).map_err(bad)?;
     if value.get("format").and_then(|f| f.as_str()) != Some(FORMAT) {
         return Err(bad(format!("`format` is not \"{FORMAT}\"")));
     }

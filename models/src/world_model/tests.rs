@@ -218,7 +218,19 @@ fn smoke_training_is_deterministic_and_round_trips() {
         (f1.steps, f1.batch, f1.force.len(), f1.height.len()),
         (6, 2, 72, 12)
     );
+    // Issue 15, defect 4: two identical trainings write identical files (timings apart).
+    let dir_b = dir.with_extension("b");
+    save_world_model(&dir_b, &b).unwrap();
+    for f in [CHECKPOINT, SIDECAR] {
+        let (x, y) = (
+            std::fs::read(dir.join(f)).unwrap(),
+            std::fs::read(dir_b.join(f)).unwrap(),
+        );
+        assert!(x == y, "{f} differs between identical trainings");
+    }
+    assert!(crate::sidecar::timing_path(&dir.join(SIDECAR)).is_file());
     std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(&dir_b).unwrap();
 }
 
 #[test]
@@ -281,6 +293,38 @@ fn bad_checkpoints_are_clear_errors() {
         e.to_string().contains("dynamics.0.weight") && e.to_string().contains("model.safetensors"),
         "{e}"
     );
+    // Issue 15, defect 3: one NaN in `dynamics.0.weight` is refused, naming it.
+    let mut nan = t.ps.clone();
+    let id = nan.id("dynamics.0.weight").unwrap();
+    let mut v = nan.value(id).clone();
+    v.data_mut()[17] = f32::NAN;
+    nan.set_value(id, v).unwrap();
+    nan.save(&ckpt, &Default::default()).unwrap();
+    let e = load_world_model(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("dynamics.0.weight") && e.contains("non-finite") && e.contains("element 17"),
+        "{e}"
+    );
+    // Issue 15, defect 7: checkpoint metadata of another modality than the sidecar's.
+    let meta = std::collections::BTreeMap::from([("modality".to_string(), "v".to_string())]);
+    t.ps.save(&ckpt, &meta).unwrap();
+    let e = load_world_model(&dir).unwrap_err().to_string();
+    assert!(e.contains("modality `vt`") && e.contains("says `v`"), "{e}");
+    // ... and a sidecar whose `checkpoint` points outside the model folder.
+    t.ps.save(&ckpt, &Default::default()).unwrap();
+    let side = std::fs::read_to_string(dir.join(SIDECAR)).unwrap();
+    for escape in ["../../../etc/passwd", "/etc/passwd"] {
+        let edited = side.replace(
+            "\"checkpoint\": \"model.safetensors\"",
+            &format!("\"checkpoint\": \"{escape}\""),
+        );
+        assert_ne!(edited, side);
+        std::fs::write(dir.join(SIDECAR), edited).unwrap();
+        let e = load_world_model(&dir).unwrap_err().to_string();
+        assert!(e.contains("`checkpoint`") && e.contains(escape), "{e}");
+    }
+    std::fs::write(dir.join(SIDECAR), side).unwrap();
+    load_world_model(&dir).unwrap();
     // Not a safetensors file at all.
     std::fs::write(&ckpt, b"\x05\x00\x00\x00\x00\x00\x00\x00junk").unwrap();
     let e = load_world_model(&dir).unwrap_err();

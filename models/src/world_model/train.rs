@@ -74,6 +74,7 @@ pub struct EpochRecord {
     /// Validation Eq. (4) without the latent term (the selection criterion).
     pub val_selection: f64,
     /// Seconds since the start of training.
+    #[serde(default)]
     pub elapsed_s: f64,
 }
 

@@ -1,0 +1,92 @@
+//! Golden trajectory hashes: what ties stored results to the code that made them.
+//!
+//! Records are reused when their provenance key matches, and that key holds
+//! [`BEHAVIOUR_VERSION`] rather than the git commit (a comment edit must not throw away a day
+//! of computation). So a change of results must bump the version: these episodes' hashes are
+//! pinned for the version below, and the test fails when they change while the version
+//! stays, or when the version changes without the hashes being renewed.
+//!
+//! To renew after an intended behaviour change: bump `BEHAVIOUR_VERSION` in
+//! `sim/src/provenance.rs`, run this test, and copy the printed hashes and version here.
+use vtlift_sim::backend::BackendKind;
+use vtlift_sim::condition::study_test_conditions;
+use vtlift_sim::env::LiftEnv;
+use vtlift_sim::episode::{run_episode, RunOptions};
+use vtlift_sim::provenance::BEHAVIOUR_VERSION;
+
+/// The behaviour version the hashes below belong to.
+const GOLDEN_VERSION: u32 = 1;
+
+/// (backend, method, episode id) → trajectory hash, at [`GOLDEN_VERSION`].
+const GOLDEN: &[(&str, &str, &str, &str)] = &[
+    ("rapier", "script", "id_000", "1c3f24a38c01b8bf"),
+    ("rapier", "ffb", "id_000", "782f97d774699b1a"),
+    (
+        "rapier",
+        "reactive-guard",
+        "geometry_ood_000",
+        "73a49418a05e46bb",
+    ),
+    ("rapier", "ffb", "combined_ood_000", "25521c307033d987"),
+    ("mujoco", "script", "id_000", "0f5e5e1709bd4b1a"),
+    ("mujoco", "ffb", "id_000", "f9550b28b78d267d"),
+    (
+        "mujoco",
+        "reactive-guard",
+        "geometry_ood_000",
+        "af210a813900d850",
+    ),
+    ("mujoco", "ffb", "combined_ood_000", "fc43f9a46b3b7885"),
+];
+
+fn check(backend: BackendKind) {
+    let conds = study_test_conditions();
+    let mut env = LiftEnv::new(backend, false).expect("simulator");
+    let mut now = Vec::new();
+    for &(b, method, id, _) in GOLDEN.iter().filter(|g| g.0 == backend.name()) {
+        let c = conds
+            .iter()
+            .find(|c| c.episode_id == id)
+            .expect("condition");
+        let mut p = vtlift_sim::policy::fixed(method).expect("fixed controller");
+        let ep = run_episode(&mut env, p.as_mut(), c, RunOptions::default()).expect("episode");
+        now.push((b, method, id, ep.record.trajectory_hash));
+    }
+    let table: String = now
+        .iter()
+        .map(|(b, m, id, h)| format!("    (\"{b}\", \"{m}\", \"{id}\", \"{h}\"),\n"))
+        .collect();
+    let changed: Vec<String> = now
+        .iter()
+        .zip(GOLDEN.iter().filter(|g| g.0 == backend.name()))
+        .filter(|(n, g)| n.3 != g.3)
+        .map(|(n, g)| format!("{} {} {}: {} -> {}", n.0, n.1, n.2, g.3, n.3))
+        .collect();
+    if BEHAVIOUR_VERSION != GOLDEN_VERSION {
+        panic!(
+            "BEHAVIOUR_VERSION is {BEHAVIOUR_VERSION} but the golden hashes are of version \
+             {GOLDEN_VERSION}: set GOLDEN_VERSION = {BEHAVIOUR_VERSION} and renew them:\n{table}"
+        );
+    }
+    assert!(
+        changed.is_empty(),
+        "results changed without a behaviour-version bump (stored records would be reused \
+         although the code now gives other results): bump BEHAVIOUR_VERSION in \
+         sim/src/provenance.rs, then renew the hashes here.\n{}\nnew table:\n{table}",
+        changed.join("\n")
+    );
+}
+
+#[test]
+fn rapier_episodes_match_the_golden_hashes_of_this_behaviour_version() {
+    check(BackendKind::Rapier);
+}
+
+#[test]
+#[cfg_attr(
+    not(feature = "mujoco"),
+    ignore = "needs --features mujoco (MuJoCo 3.3.7; see scripts/get_mujoco.sh)"
+)]
+fn mujoco_episodes_match_the_golden_hashes_of_this_behaviour_version() {
+    check(BackendKind::Mujoco);
+}
