@@ -217,10 +217,7 @@ impl Policy for ModelAssisted {
         self.name.clone()
     }
     fn source(&self) -> vtlift_sim::provenance::PolicySource {
-        vtlift_sim::provenance::PolicySource::learned(
-            self.name.clone(),
-            vec![self.wm.checkpoint.clone()],
-        )
+        vtlift_models::learned_source(self.name.clone(), vec![self.wm.checkpoint.clone()])
     }
     fn reset(&mut self) {
         self.base = ReactiveBase::default();

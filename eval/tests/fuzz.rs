@@ -92,7 +92,7 @@ fn fuzz<E: std::fmt::Display>(
             Ok(Ok(())) => accepted += 1,
             Ok(Err(msg)) => {
                 assert!(
-                    msg.contains(&file),
+                    msg.contains(file),
                     "{name} case {case} ({what}): the error does not name {file}: {msg}"
                 );
                 errors += 1;

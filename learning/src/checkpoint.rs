@@ -53,7 +53,7 @@ impl ParamStore {
         }
         let mut head = serde_json::Value::Object(header).to_string().into_bytes();
         // The data starts 8-byte aligned, as the format's reference writer pads it.
-        while head.len() % 8 != 0 {
+        while !head.len().is_multiple_of(8) {
             head.push(b' ');
         }
         let mut bytes = Vec::with_capacity(8 + head.len() + offset);

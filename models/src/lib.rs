@@ -43,6 +43,16 @@ pub fn checkpoint_hash(
     })
 }
 
+/// The provenance of a learned policy `name` that loaded `checkpoints`, run by this
+/// process's neural-network kernels.
+pub fn learned_source(
+    name: impl Into<String>,
+    checkpoints: Vec<vtlift_sim::provenance::FileHash>,
+) -> vtlift_sim::provenance::PolicySource {
+    vtlift_sim::provenance::PolicySource::learned(name, checkpoints)
+        .with_kernels(format!("{:?}", vtlift_learning::kernels::simd::level()))
+}
+
 /// Picks one of a learner's three presets by name (`study`, `quick`, `smoke`); the error
 /// names the unknown preset and the choices.
 pub fn preset_by_name<T>(name: &str, [study, quick, smoke]: [fn() -> T; 3]) -> Result<T, String> {

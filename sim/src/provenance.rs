@@ -54,6 +54,10 @@ pub struct PolicySource {
     pub kind: String,
     /// Every checkpoint a learned policy loaded, sorted by path; empty for fixed ones.
     pub checkpoints: Vec<FileHash>,
+    /// For learned policies: the neural-network kernel variant that runs them (the SIMD
+    /// level; network outputs differ in their last bits between levels).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub kernels: String,
 }
 
 impl PolicySource {
@@ -63,6 +67,7 @@ impl PolicySource {
             name: name.into(),
             kind: "fixed".into(),
             checkpoints: Vec::new(),
+            kernels: String::new(),
         }
     }
 
@@ -73,7 +78,14 @@ impl PolicySource {
             name: name.into(),
             kind: "learned".into(),
             checkpoints,
+            kernels: String::new(),
         }
+    }
+
+    /// The same source run by the kernel variant `kernels`.
+    pub fn with_kernels(mut self, kernels: impl Into<String>) -> Self {
+        self.kernels = kernels.into();
+        self
     }
 }
 
@@ -133,6 +145,8 @@ impl Provenance {
     pub fn mismatch(&self, stored: &Provenance) -> Option<&'static str> {
         if self.behaviour_version != stored.behaviour_version {
             Some("written by code of another behaviour version")
+        } else if self.policy.kernels != stored.policy.kernels {
+            Some("another neural-network kernel variant (SIMD level)")
         } else if self.policy != stored.policy {
             Some("another policy or checkpoint")
         } else if self.condition_sha256 != stored.condition_sha256 {
@@ -215,6 +229,16 @@ mod tests {
         );
         let mut b = a.clone();
         b.checkpoints[0].sha256 = "2".into();
+        let k = Provenance::new(a.clone().with_kernels("Avx2"), &c, "rapier", "x");
+        assert!(k
+            .mismatch(&Provenance::new(
+                a.clone().with_kernels("Avx512"),
+                &c,
+                "rapier",
+                "x"
+            ))
+            .unwrap()
+            .contains("SIMD"));
         assert!(Provenance::new(a, &c, "rapier", "x")
             .mismatch(&Provenance::new(b, &c, "rapier", "x"))
             .unwrap()

@@ -80,8 +80,9 @@ mod tests {
     use crate::stress::bank::ResidualTrajectory;
 
     /// Residual value encoding (trajectory, frame) so a block shows where it came from.
+    /// A residual that names its trajectory and frame (within the ±100 N a bank may hold).
     fn code(j: usize, f: usize) -> f64 {
-        j as f64 * 1000.0 + f as f64
+        j as f64 + f as f64 / 1000.0
     }
 
     fn bank(lengths: &[usize]) -> ResidualBank {

@@ -65,7 +65,7 @@ impl WmPolicy {
         let wm = a.sidecar.world_model.load(dir)?;
         let actor_hash = crate::checkpoint_hash(&a.checkpoint)?;
         let mut p = Self::new(name, wm.wm, wm.ps, a.actor, a.ps);
-        p.source = PolicySource::learned(name, vec![actor_hash, wm.checkpoint]);
+        p.source = crate::learned_source(name, vec![actor_hash, wm.checkpoint]);
         Ok(p)
     }
 
@@ -83,7 +83,7 @@ impl WmPolicy {
             wm_ps,
             actor,
             actor_ps,
-            source: PolicySource::learned(name, Vec::new()),
+            source: crate::learned_source(name, Vec::new()),
         }
     }
 

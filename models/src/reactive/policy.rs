@@ -103,7 +103,7 @@ impl ReactivePolicy {
         let (actor, mut ps) = ReactiveActor::new(0, modality.vision_only());
         let checkpoint = dir.join("actor.safetensors");
         ps.load(&checkpoint)?;
-        let source = PolicySource::learned(name, vec![crate::checkpoint_hash(&checkpoint)?]);
+        let source = crate::learned_source(name, vec![crate::checkpoint_hash(&checkpoint)?]);
         Ok(Self {
             name: name.to_string(),
             actor,
