@@ -108,7 +108,7 @@ pub fn check_output_dir(dir: impl AsRef<Path>) -> Result<()> {
     let dir = dir.as_ref();
     if dir.exists() && !dir.is_dir() {
         return Err(FileError::Io {
-            op: "use as output directory",
+            op: "check output directory",
             path: dir.to_path_buf(),
             source: io::Error::new(
                 io::ErrorKind::AlreadyExists,
