@@ -62,7 +62,9 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         records.len(),
         t0.elapsed().as_secs_f64()
     );
-    write_tables(&records, &a.out, kind.name(), a.resamples)
+    // The study's numbers go beside ours only on its own test conditions.
+    let comparable = a.conditions == "study-test";
+    write_tables(&records, &a.out, kind.name(), a.resamples, comparable)
 }
 
 /// Table 1 and the contrasts from records: printed, and written as md/csv/tex into `out`.
@@ -71,8 +73,9 @@ pub fn write_tables(
     out: &std::path::Path,
     backend: &str,
     resamples: usize,
+    comparable: bool,
 ) -> Result<()> {
-    let (t1, t3) = write_table_files(records, out, backend, resamples, true)?;
+    let (t1, t3) = write_table_files(records, out, backend, resamples, true, comparable)?;
     println!("{}", t1.to_markdown());
     println!("{}", t3.to_markdown());
     Ok(())
@@ -81,16 +84,18 @@ pub fn write_tables(
 /// Table 1 and the contrasts (Table 3) from records, written as `table1.*` and
 /// `contrasts.*` (md, csv, tex) into `out`; returns both. The contrasts are the study's ten
 /// where both groups ran, and with `extra` every method against script, FFB and the
-/// reactive bases too.
+/// reactive bases too. The study's rows and columns are shown beside ours only when
+/// `comparable` (the study's conditions and training budgets).
 pub fn write_table_files(
     records: &[vtlift_sim::episode::EpisodeRecord],
     out: &std::path::Path,
     backend: &str,
     resamples: usize,
     extra: bool,
+    comparable: bool,
 ) -> Result<(vtlift_eval::report::Table, vtlift_eval::report::Table)> {
     let groups = table1::group_outcomes(records);
-    let t1 = table1::table1(&groups, backend);
+    let mut t1 = table1::table1(&groups, backend);
     let names: Vec<String> = groups.keys().cloned().collect();
     let mut pairs = Vec::new();
     for i in 0..names.len() {
@@ -104,12 +109,18 @@ pub fn write_table_files(
             }
         }
     }
-    let t3 = table1::contrast_table(
+    let mut t3 = table1::contrast_table(
         &groups,
         &pairs,
         resamples,
         vtlift_eval::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
     );
+    if !comparable {
+        t1.rows.retain(|r| r.get(1).is_none_or(|s| s != "study"));
+        t1.drop_columns("source");
+        t1.caption = format!("{} Not comparable with the study (smaller budgets or other conditions): its rows are left out.", t1.caption);
+        t3.drop_columns("study");
+    }
     let seeds = table1::seed_table(records);
     for (name, t) in [("table1", &t1), ("contrasts", &t3), ("seeds", &seeds)] {
         write_atomic(out.join(format!("{name}.md")), t.to_markdown().as_bytes())?;

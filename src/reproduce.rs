@@ -75,38 +75,69 @@ struct StagesFile {
 }
 
 /// What a preset runs.
-struct Plan {
-    /// Name passed to each learner's own `--preset`.
-    learner_preset: &'static str,
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Plan {
+    /// Collection preset (`vtlift collect --preset`).
+    pub collect_preset: &'static str,
+    /// Name passed to each learner's own `--preset` and to the forecast.
+    pub learner_preset: &'static str,
+    /// World models trained, as (modality, seed).
+    pub world_models: Vec<(&'static str, u64)>,
+    /// Whether the imagined actors and reactive BC + IQL learners are trained.
+    pub learners: bool,
+    /// Methods evaluated (`vtlift eval --methods`).
+    pub methods: &'static str,
     /// Test conditions per domain, the first in protocol order.
-    per_domain: usize,
+    pub per_domain: usize,
     /// Bootstrap resamples of the tables.
-    resamples: usize,
-}
-
-fn plan(preset: &str) -> Result<Plan> {
-    Ok(match preset {
-        "smoke" => Plan {
-            learner_preset: "smoke",
-            per_domain: 1,
-            resamples: 200,
-        },
-        "quick" => Plan {
-            learner_preset: "quick",
-            per_domain: 2,
-            resamples: 2000,
-        },
-        "study" => Plan {
-            learner_preset: "study",
-            per_domain: 30,
-            resamples: 2000,
-        },
-        p => bail!("unknown preset `{p}` (smoke, quick, study)"),
-    })
+    pub resamples: usize,
+    /// The study's conditions and training budgets: its numbers are shown beside ours.
+    pub comparable: bool,
 }
 
 const MODALITIES: [&str; 2] = ["v", "vt"];
 const SEEDS: [u64; 3] = [0, 1, 2];
+
+/// The headline's four policies: the study's central comparison.
+pub(crate) const HEADLINE_METHODS: &str = "script,ffb,reactive-guard,model-guard-s0";
+
+fn all_world_models() -> Vec<(&'static str, u64)> {
+    MODALITIES
+        .iter()
+        .flat_map(|m| SEEDS.iter().map(move |s| (*m, *s)))
+        .collect()
+}
+
+pub(crate) fn plan(preset: &str) -> Result<Plan> {
+    let full = |collect_preset, learner_preset, per_domain, resamples, comparable| Plan {
+        collect_preset,
+        learner_preset,
+        world_models: all_world_models(),
+        learners: true,
+        methods: "study",
+        per_domain,
+        resamples,
+        comparable,
+    };
+    Ok(match preset {
+        // The study's headline in minutes: its data, one VT and one vision world model at
+        // its budget, the model-assisted selector against its bases on all 120 conditions.
+        "headline" => Plan {
+            collect_preset: "study",
+            learner_preset: "study",
+            world_models: vec![("vt", 0), ("v", 0)],
+            learners: false,
+            methods: HEADLINE_METHODS,
+            per_domain: 30,
+            resamples: 2000,
+            comparable: true,
+        },
+        "smoke" => full("smoke", "smoke", 1, 200, false),
+        "quick" => full("quick", "quick", 2, 2000, false),
+        "study" => full("study", "study", 30, 2000, true),
+        p => bail!("unknown preset `{p}` (headline, study, quick, smoke)"),
+    })
+}
 
 struct Ctx {
     out: PathBuf,
@@ -359,7 +390,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         &[],
         |out| files_with(&out.join("data"), "mcap"),
         |c| {
-            let conds = crate::protocol_cmd::collection_conditions(&c.preset)?;
+            let conds = crate::protocol_cmd::collection_conditions(plan.collect_preset)?;
             let before = count_files(&c.data(), "mcap");
             let recs = vtlift_eval::collect::collect(
                 &conds,
@@ -380,32 +411,129 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         |_| Vec::new(),
         |c| {
             let mut n = (0, 0);
-            for m in MODALITIES {
-                for s in SEEDS {
-                    let dir = c.models().join(format!("wm-{m}-s{s}"));
-                    if c.unit_done("world models", &dir) {
-                        n.1 += 1;
-                        continue;
-                    }
-                    crate::train_wm::run(crate::train_wm::WmArgs {
-                        modality: m.into(),
-                        seed: s,
-                        data: c.data(),
-                        out: dir.clone(),
-                        preset: lp.into(),
-                        threads: c.threads,
-                        profile_updates: None,
-                        quiet: c.quiet,
-                    })?;
-                    c.unit_finished("world models", &dir)?;
-                    n.0 += 1;
+            for &(m, s) in &plan.world_models {
+                let dir = c.models().join(format!("wm-{m}-s{s}"));
+                if c.unit_done("world models", &dir) {
+                    n.1 += 1;
+                    continue;
                 }
+                crate::train_wm::run(crate::train_wm::WmArgs {
+                    modality: m.into(),
+                    seed: s,
+                    data: c.data(),
+                    out: dir.clone(),
+                    preset: lp.into(),
+                    threads: c.threads,
+                    profile_updates: None,
+                    quiet: c.quiet,
+                })?;
+                c.unit_finished("world models", &dir)?;
+                n.0 += 1;
             }
             Ok(n)
         },
     )?;
 
     const ACTORS: &str = "imagined actors";
+    const REACTIVE: &str = "reactive BC + IQL";
+    if plan.learners {
+        learners(&mut ctx, lp)?;
+    }
+    let inputs: &[&str] = if plan.learners {
+        &["world models", ACTORS, REACTIVE]
+    } else {
+        &["world models"]
+    };
+    let eval_stage = if plan.methods == "study" {
+        "evaluate 34 policies".to_string()
+    } else {
+        format!("evaluate {}", plan.methods.replace(',', ", "))
+    };
+
+    let eval_dir = out.join("eval");
+    let records_of = |out: &Path| {
+        let mut v = Vec::new();
+        let records = out.join("eval").join("records");
+        let mut methods: Vec<PathBuf> = std::fs::read_dir(&records)
+            .map(|rd| rd.flatten().map(|e| e.path()).collect())
+            .unwrap_or_default();
+        methods.sort();
+        for m in methods {
+            v.extend(files_with(&m, "json"));
+        }
+        v
+    };
+    ctx.stage(&eval_stage, inputs, records_of, |c| {
+        let ms = methods::resolve_with(plan.methods, Some(&c.models()))?;
+        let conds = test_conditions(plan.per_domain);
+        // reproduce owns its folder: what the current code and models would not
+        // reproduce is recomputed.
+        let cfg = runner::RunConfig {
+            threads: c.threads,
+            progress: !c.quiet,
+            replace: true,
+            ..runner::RunConfig::new(backend, eval_dir.clone())
+        };
+        let (_, reuse) = runner::run_protocol_counted(&ms, &conds, &cfg)?;
+        Ok((
+            reuse.new + reuse.replaced.values().sum::<usize>(),
+            reuse.reused,
+        ))
+    })?;
+
+    let forecast_dir = out.join("forecast");
+    ctx.stage(
+        "forecast",
+        &["collect", "world models"],
+        |out| {
+            ["table2.md", "table2.csv", "forecast.json"]
+                .iter()
+                .map(|f| out.join("forecast").join(f))
+                .collect()
+        },
+        |c| {
+            crate::forecast_cmd::run(crate::forecast_cmd::ForecastArgs {
+                models: c.models(),
+                data: c.data(),
+                test_data: None,
+                out: forecast_dir.clone(),
+                preset: lp.into(),
+                threads: c.threads,
+                quiet: c.quiet,
+            })?;
+            Ok((1, 0))
+        },
+    )?;
+
+    // Tables 1 and 3 from the records as they are on disk now.
+    eprintln!("== tables");
+    let episodes = eval_dir.join("episodes.jsonl");
+    let records = runner::read_episodes(&episodes)?;
+    crate::protocol_cmd::write_table_files(
+        &records,
+        &eval_dir,
+        backend.name(),
+        plan.resamples,
+        false,
+        plan.comparable,
+    )?;
+    let summary = summary_markdown(
+        &ctx,
+        &eval_dir,
+        &forecast_dir,
+        t_all.elapsed().as_secs_f64(),
+    )?;
+    write_atomic(out.join("summary.md"), summary.as_bytes())?;
+    println!("{summary}");
+    eprintln!("wrote {}", out.join("summary.md").display());
+    Ok(())
+}
+
+/// The imagined actors (WM-BC, WM-RL) and the reactive BC + IQL learners of every world model
+/// and seed (the full study's learners).
+fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
+    const ACTORS: &str = "imagined actors";
+    const REACTIVE: &str = "reactive BC + IQL";
     ctx.stage(
         ACTORS,
         &["collect", "world models"],
@@ -451,7 +579,6 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         },
     )?;
 
-    const REACTIVE: &str = "reactive BC + IQL";
     ctx.stage(
         REACTIVE,
         &["collect"],
@@ -488,86 +615,6 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         },
     )?;
 
-    let eval_dir = out.join("eval");
-    let records_of = |out: &Path| {
-        let mut v = Vec::new();
-        let records = out.join("eval").join("records");
-        let mut methods: Vec<PathBuf> = std::fs::read_dir(&records)
-            .map(|rd| rd.flatten().map(|e| e.path()).collect())
-            .unwrap_or_default();
-        methods.sort();
-        for m in methods {
-            v.extend(files_with(&m, "json"));
-        }
-        v
-    };
-    ctx.stage(
-        "evaluate 34 policies",
-        &["world models", ACTORS, REACTIVE],
-        records_of,
-        |c| {
-            let ms = methods::resolve_with("study", Some(&c.models()))?;
-            let conds = test_conditions(plan.per_domain);
-            // reproduce owns its folder: what the current code and models would not
-            // reproduce is recomputed.
-            let cfg = runner::RunConfig {
-                threads: c.threads,
-                progress: !c.quiet,
-                replace: true,
-                ..runner::RunConfig::new(backend, eval_dir.clone())
-            };
-            let (_, reuse) = runner::run_protocol_counted(&ms, &conds, &cfg)?;
-            Ok((
-                reuse.new + reuse.replaced.values().sum::<usize>(),
-                reuse.reused,
-            ))
-        },
-    )?;
-
-    let forecast_dir = out.join("forecast");
-    ctx.stage(
-        "forecast",
-        &["collect", "world models"],
-        |out| {
-            ["table2.md", "table2.csv", "forecast.json"]
-                .iter()
-                .map(|f| out.join("forecast").join(f))
-                .collect()
-        },
-        |c| {
-            crate::forecast_cmd::run(crate::forecast_cmd::ForecastArgs {
-                models: c.models(),
-                data: c.data(),
-                test_data: None,
-                out: forecast_dir.clone(),
-                preset: lp.into(),
-                threads: c.threads,
-                quiet: c.quiet,
-            })?;
-            Ok((1, 0))
-        },
-    )?;
-
-    // Tables 1 and 3 from the records as they are on disk now.
-    eprintln!("== tables");
-    let episodes = eval_dir.join("episodes.jsonl");
-    let records = runner::read_episodes(&episodes)?;
-    crate::protocol_cmd::write_table_files(
-        &records,
-        &eval_dir,
-        backend.name(),
-        plan.resamples,
-        false,
-    )?;
-    let summary = summary_markdown(
-        &ctx,
-        &eval_dir,
-        &forecast_dir,
-        t_all.elapsed().as_secs_f64(),
-    )?;
-    write_atomic(out.join("summary.md"), summary.as_bytes())?;
-    println!("{summary}");
-    eprintln!("wrote {}", out.join("summary.md").display());
     Ok(())
 }
 

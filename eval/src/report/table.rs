@@ -49,6 +49,34 @@ impl Table {
         }
     }
 
+    /// Removes every column whose heading starts with `prefix` (case-insensitive), e.g. the
+    /// study's reference columns where a run is not comparable with it.
+    pub fn drop_columns(&mut self, prefix: &str) {
+        let p = prefix.to_lowercase();
+        let keep: Vec<bool> = (0..self.n_cols())
+            .map(|k| {
+                !self
+                    .header
+                    .get(k)
+                    .is_some_and(|h| h.to_lowercase().starts_with(&p))
+            })
+            .collect();
+        let filter = |v: &mut Vec<String>| {
+            let mut k = 0;
+            v.retain(|_| {
+                k += 1;
+                keep.get(k - 1).copied().unwrap_or(true)
+            });
+        };
+        filter(&mut self.header);
+        self.rows.iter_mut().for_each(filter);
+        let mut k = 0;
+        self.align.retain(|_| {
+            k += 1;
+            keep.get(k - 1).copied().unwrap_or(true)
+        });
+    }
+
     /// Append a row.
     pub fn push_row<S: Into<String>>(&mut self, row: impl IntoIterator<Item = S>) {
         self.rows.push(row.into_iter().map(Into::into).collect());
@@ -223,6 +251,19 @@ mod tests {
         t.push_row(["FFB", "1", "73.3/100.0/26.7"]);
         t.push_row(["Model+guard", "3", "93.3/100.0/6.7"]);
         t
+    }
+
+    #[test]
+    fn study_columns_can_be_dropped() {
+        let mut t = Table::new(
+            "t",
+            "c",
+            ["Method", "ID", "study ID", "Pooled", "Study pooled"],
+        );
+        t.push_row(["a", "1", "2", "3", "4"]);
+        t.drop_columns("study");
+        assert_eq!(t.header, ["Method", "ID", "Pooled"]);
+        assert_eq!(t.rows[0], ["a", "1", "3"]);
     }
 
     #[test]
