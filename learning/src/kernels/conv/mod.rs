@@ -9,14 +9,19 @@
 //! mirror image: a tile of taps × 16 channels in registers, one pass over the pixels with
 //! the output gradient transposed to `[pixel][channel]`.
 //!
-//! Every kernel has a portable reference twin ([`reference`]) used on CPUs without AVX-512
-//! and by tests.
+//! Each kernel has an AVX-512 form, an AVX2+FMA form (the same tiles in 8-lane halves,
+//! summing in the same order, so both give the same bits) and a portable reference twin
+//! ([`reference`]), chosen by [`simd::level`].
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
 pub mod reference;
 #[cfg(target_arch = "x86_64")]
 mod wide;
+
+use crate::kernels::simd::{self, Level};
 
 /// Output channels per weight block (one AVX-512 register of f32).
 pub const LANES: usize = 16;
@@ -133,13 +138,15 @@ pub fn forward_image(
         bias.len() >= g.c_out && out.len() >= g.out_len(),
         "conv bias/output too short"
     );
-    #[cfg(target_arch = "x86_64")]
-    if crate::kernels::simd::level() == crate::kernels::simd::Level::Avx512 {
-        // SAFETY: AVX-512F is available and the lengths were checked above.
-        unsafe { avx512::forward_image(g, x, wp, bias, relu, out) };
-        return;
+    match simd::level() {
+        // SAFETY: the CPU has the level's features and the lengths were checked above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx512 => unsafe { avx512::forward_image(g, x, wp, bias, relu, out) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx2 => unsafe { avx2::forward_image(g, x, wp, bias, relu, out) },
+        _ => reference::forward_image(g, x, wp, bias, relu, out),
     }
-    reference::forward_image(g, x, wp, bias, relu, out);
 }
 
 /// `dwp += Σ_pixels x_tap(pixel) ⊗ dyt[pixel]` for one image, in packed layout.
@@ -148,13 +155,15 @@ pub fn forward_image(
 pub fn weight_grad_image(g: &ConvGeom, x: &[f32], dyt: &[f32], dwp: &mut [f32]) {
     check(g, x, dwp);
     assert!(dyt.len() >= g.pixels() * g.c_pad(), "conv dyt too short");
-    #[cfg(target_arch = "x86_64")]
-    if crate::kernels::simd::level() == crate::kernels::simd::Level::Avx512 && g.kw <= 7 {
-        // SAFETY: AVX-512F is available and the lengths were checked above.
-        unsafe { avx512::weight_grad_image(g, x, dyt, dwp) };
-        return;
+    match simd::level() {
+        // SAFETY: the CPU has the level's features and the lengths were checked above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx512 if g.kw <= 7 => unsafe { avx512::weight_grad_image(g, x, dyt, dwp) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx2 => unsafe { avx2::weight_grad_image(g, x, dyt, dwp) },
+        _ => reference::weight_grad_image(g, x, dyt, dwp),
     }
-    reference::weight_grad_image(g, x, dyt, dwp);
 }
 
 /// The output gradient of one image in pixel-major layout, `dyt[p][c] = dy[c][p]` (zero
@@ -170,22 +179,26 @@ pub fn output_grad_to_pixel_major(
 ) {
     let (pix, ol) = (g.pixels(), g.out_len());
     assert!(dy.len() >= ol && y.len() >= ol && dyt.len() >= pix * g.c_pad() && db.len() >= g.c_out);
-    #[cfg(target_arch = "x86_64")]
-    if crate::kernels::simd::level() == crate::kernels::simd::Level::Avx512 && g.c_out == LANES {
-        // SAFETY: AVX-512F is available and the lengths were checked above.
-        unsafe { avx512::output_grad_to_pixel_major16(pix, dy, y, relu, dyt, db) };
-        return;
+    match simd::level() {
+        // SAFETY: the CPU has the level's features and the lengths were checked above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx512 if g.c_out == LANES => unsafe {
+            avx512::output_grad_to_pixel_major16(pix, dy, y, relu, dyt, db)
+        },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx2 if g.c_out == LANES => unsafe {
+            avx2::output_grad_to_pixel_major16(pix, dy, y, relu, dyt, db)
+        },
+        _ => reference::output_grad_to_pixel_major(g, dy, y, relu, dyt, db),
     }
-    reference::output_grad_to_pixel_major(g, dy, y, relu, dyt, db);
 }
 
-/// Weights rearranged for the AVX-512 input gradient, `[c_in/16][tap][c_pad][16]`, or an
-/// empty vector when that kernel does not apply (`c_in` not a multiple of 16, or no
-/// AVX-512); [`input_grad_image`] then uses the portable path.
+/// Weights rearranged for the AVX-512 and AVX2 input gradient, `[c_in/16][tap][c_pad][16]`,
+/// or an empty vector when those kernels do not apply (`c_in` not a multiple of 16, or the
+/// portable level); [`input_grad_image`] then uses the portable path.
 pub fn pack_weight_for_input_grad(g: &ConvGeom, w: &[f32]) -> Vec<f32> {
-    if !(g.c_in.is_multiple_of(LANES)
-        && crate::kernels::simd::level() == crate::kernels::simd::Level::Avx512)
-    {
+    if !(g.c_in.is_multiple_of(LANES) && simd::level() >= Level::Avx2) {
         return Vec::new();
     }
     let (taps, cp) = (g.kh * g.kw, g.c_pad());
@@ -215,15 +228,19 @@ pub fn input_grad_image(
     let (p, cp) = (g.pixels(), g.c_pad());
     assert!(dyt.len() >= p * cp && w.len() >= g.c_out * g.k() && dx.len() >= g.in_len());
     #[cfg(target_arch = "x86_64")]
-    if !wi.is_empty() {
+    if !wi.is_empty() && g.c_in.is_multiple_of(LANES) {
         assert!(
             wi.len() >= g.c_in * g.kh * g.kw * cp,
             "packed input-grad weight too short"
         );
         scratch.resize(g.in_len(), 0.0);
-        // SAFETY: `wi` is only non-empty with AVX-512 and c_in % 16 == 0; lengths checked.
-        unsafe { avx512::input_grad_image(g, dyt, wi, scratch, dx) };
-        return;
+        match simd::level() {
+            // SAFETY: the CPU has AVX-512, c_in % 16 == 0 and the lengths were checked.
+            Level::Avx512 => return unsafe { avx512::input_grad_image(g, dyt, wi, scratch, dx) },
+            // SAFETY: as above, with AVX2 and FMA.
+            Level::Avx2 => return unsafe { avx2::input_grad_image(g, dyt, wi, scratch, dx) },
+            Level::Portable => {}
+        }
     }
     let _ = wi;
     reference::input_grad_image(g, dyt, w, scratch, dx);
@@ -236,9 +253,7 @@ pub fn input_grad_image(
 pub fn wide_applies(g: &ConvGeom) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        g.is_valid()
-            && crate::kernels::simd::level() == crate::kernels::simd::Level::Avx512
-            && wide::applies(g)
+        g.is_valid() && simd::level() == Level::Avx512 && wide::applies(g)
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -310,11 +325,36 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn transpose16_transposes() {
-        if crate::kernels::simd::level() != crate::kernels::simd::Level::Avx512 {
+        if !simd::skip_unless(Level::Avx512, "transpose16_transposes") {
             return;
         }
         // SAFETY: AVX-512F is available (checked above).
         unsafe { check_transpose() };
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_lane_sum_reduces_like_avx512() {
+        if !simd::skip_unless(Level::Avx512, "avx2_lane_sum_reduces_like_avx512") {
+            return;
+        }
+        // SAFETY: AVX-512F is available (checked above).
+        unsafe { check_reduce() };
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn check_reduce() {
+        use std::arch::x86_64::*;
+        for seed in 0..50 {
+            let mut v = [0.0f32; 16];
+            for (i, x) in v.iter_mut().enumerate() {
+                *x = ((i * 7 + seed * 13) as f32 * 0.77).sin() * 10f32.powi((i % 5) as i32 - 2);
+            }
+            // SAFETY: 16 floats.
+            let want = _mm512_reduce_add_ps(unsafe { _mm512_loadu_ps(v.as_ptr()) });
+            assert_eq!(avx2::reduce_add16(&v).to_bits(), want.to_bits(), "{v:?}");
+        }
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -389,10 +429,8 @@ mod tests {
                 stride,
             };
             if !wide_applies(&g) {
-                assert!(
-                    crate::kernels::simd::level() != crate::kernels::simd::Level::Avx512,
-                    "{g:?}"
-                );
+                assert!(simd::level() != Level::Avx512, "{g:?}");
+                println!("SKIPPED wide kernels for {g:?}: level {:?}", simd::level());
                 continue;
             }
             let x = vals(g.in_len(), 0.2);
@@ -418,17 +456,95 @@ mod tests {
         }
     }
 
+    /// Shapes of the study's encoder and odd ones (partial blocks, kw > 7, stride 3).
+    const SHAPES: [(usize, usize, usize, usize, usize, usize, usize); 9] = [
+        (9, 64, 64, 16, 7, 7, 2),
+        (16, 29, 29, 16, 5, 5, 2),
+        (16, 13, 13, 16, 3, 3, 2),
+        (16, 6, 6, 16, 3, 3, 1),
+        (32, 9, 10, 16, 2, 3, 1),
+        (16, 7, 20, 33, 1, 2, 2),
+        (3, 11, 9, 20, 2, 4, 3),
+        (2, 40, 40, 5, 3, 3, 1),
+        (1, 5, 8, 1, 1, 8, 1),
+    ];
+
     #[test]
-    fn forward_and_weight_grad_match_naive_for_many_shapes() {
-        for &(c_in, h, w, c_out, kh, kw, stride) in &[
-            (9, 64, 64, 16, 7, 7, 2),
-            (16, 29, 29, 16, 5, 5, 2),
-            (16, 13, 13, 16, 3, 3, 2),
-            (16, 6, 6, 16, 3, 3, 1),
-            (3, 11, 9, 20, 2, 4, 3),
-            (2, 40, 40, 5, 3, 3, 1),
-            (1, 5, 8, 1, 1, 8, 1),
-        ] {
+    fn every_level_matches_naive_for_many_shapes() {
+        for level in Level::ALL {
+            if simd::skip_unless(level, &format!("conv kernels at {level:?}")) {
+                simd::with_level(level, || {
+                    assert_eq!(simd::level(), level);
+                    check_all_kernels_against_naive();
+                });
+            }
+        }
+    }
+
+    /// Everything each kernel writes for every shape, at the current level.
+    fn kernel_outputs(g: &ConvGeom) -> Vec<Vec<f32>> {
+        let x = vals(g.in_len(), 0.1);
+        let wt = vals(g.c_out * g.k(), 0.5);
+        let b = vals(g.c_out, 0.9);
+        let wp = pack_weight(g, &wt);
+        let mut outs = Vec::new();
+        for relu in [false, true] {
+            let mut out = vec![0.0; g.out_len()];
+            if wide_applies(g) {
+                let mut xs = Vec::new();
+                split_image(g, &x, &mut xs);
+                forward_image_split(g, &xs, &wp, &b, relu, &mut out);
+            } else {
+                forward_image(g, &x, &wp, &b, relu, &mut out);
+            }
+            outs.push(out);
+        }
+        let dy = vals(g.out_len(), 1.7);
+        let y = vals(g.out_len(), 2.3);
+        let mut dyt = vec![0.0; g.pixels() * g.c_pad()];
+        let mut db = vec![0.5; g.c_out];
+        output_grad_to_pixel_major(g, &dy, &y, true, &mut dyt, &mut db);
+        let mut dwp = vec![0.25; g.blocks() * g.k() * LANES];
+        weight_grad_image(g, &x, &dyt, &mut dwp);
+        let wi = pack_weight_for_input_grad(g, &wt);
+        let mut dx = vec![0.125; g.in_len()];
+        input_grad_image(g, &dyt, &wt, &wi, &mut Vec::new(), &mut dx);
+        outs.extend([dyt, db, dwp, dx]);
+        outs
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_and_avx512_kernels_give_the_same_bits() {
+        if !simd::skip_unless(Level::Avx512, "avx2_and_avx512_kernels_give_the_same_bits") {
+            return;
+        }
+        // kw ≤ 7: the AVX-512 weight gradient falls back to the portable one beyond.
+        for &(c_in, h, w, c_out, kh, kw, stride) in SHAPES.iter().filter(|s| s.5 <= 7) {
+            let g = ConvGeom {
+                c_in,
+                h,
+                w,
+                c_out,
+                kh,
+                kw,
+                stride,
+            };
+            let a = simd::with_level(Level::Avx2, || kernel_outputs(&g));
+            let b = simd::with_level(Level::Avx512, || kernel_outputs(&g));
+            for (i, (u, v)) in a.iter().zip(&b).enumerate() {
+                let ub: Vec<u32> = u.iter().map(|x| x.to_bits()).collect();
+                let vb: Vec<u32> = v.iter().map(|x| x.to_bits()).collect();
+                assert!(
+                    ub == vb,
+                    "{g:?}: output {i} differs between AVX2 and AVX-512"
+                );
+            }
+        }
+    }
+
+    fn check_all_kernels_against_naive() {
+        for &(c_in, h, w, c_out, kh, kw, stride) in &SHAPES {
             let g = ConvGeom {
                 c_in,
                 h,
@@ -549,6 +665,78 @@ mod tests {
                     "{g:?} dx {i}"
                 );
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod rates {
+    use super::*;
+
+    /// Single-thread GFLOP/s of each kernel on the study encoder's layers at every level:
+    /// `cargo test -p vtlift-learning --release -- --ignored conv_kernel_rates --nocapture`.
+    #[test]
+    #[ignore = "timing, not a check"]
+    fn conv_kernel_rates() {
+        let layers = [
+            (9, 64, 64, 16, 7, 7, 2),
+            (16, 29, 29, 16, 5, 5, 2),
+            (16, 13, 13, 16, 3, 3, 2),
+            (16, 6, 6, 16, 3, 3, 1),
+        ];
+        for level in simd::supported_levels() {
+            simd::with_level(level, || {
+                for &(c_in, h, w, c_out, kh, kw, stride) in &layers {
+                    let g = ConvGeom {
+                        c_in,
+                        h,
+                        w,
+                        c_out,
+                        kh,
+                        kw,
+                        stride,
+                    };
+                    let x: Vec<f32> = (0..g.in_len()).map(|i| (i as f32).sin()).collect();
+                    let wt: Vec<f32> = (0..c_out * g.k()).map(|i| (i as f32).cos()).collect();
+                    let wp = pack_weight(&g, &wt);
+                    let wi = pack_weight_for_input_grad(&g, &wt);
+                    let b = vec![0.1; c_out];
+                    let mut out = vec![0.0; g.out_len()];
+                    let mut dyt = vec![0.01; g.pixels() * g.c_pad()];
+                    let mut dwp = vec![0.0; g.blocks() * g.k() * LANES];
+                    let mut dx = vec![0.0; g.in_len()];
+                    let (mut xs, mut scratch) = (Vec::new(), Vec::new());
+                    let flops = 2.0 * (c_out * g.k() * g.pixels()) as f64;
+                    let reps = (2e9 / flops) as usize + 1;
+                    let time = |f: &mut dyn FnMut()| {
+                        f();
+                        let t = std::time::Instant::now();
+                        for _ in 0..reps {
+                            f();
+                        }
+                        flops * reps as f64 / t.elapsed().as_secs_f64() / 1e9
+                    };
+                    let fwd = time(&mut || {
+                        if wide_applies(&g) {
+                            split_image(&g, &x, &mut xs);
+                            forward_image_split(&g, &xs, &wp, &b, true, &mut out);
+                        } else {
+                            forward_image(&g, &x, &wp, &b, true, &mut out);
+                        }
+                    });
+                    let mut db = vec![0.0; c_out];
+                    let dy = out.clone();
+                    let wg = time(&mut || {
+                        output_grad_to_pixel_major(&g, &dy, &dy, true, &mut dyt, &mut db);
+                        weight_grad_image(&g, &x, &dyt, &mut dwp);
+                    });
+                    let ig =
+                        time(&mut || input_grad_image(&g, &dyt, &wt, &wi, &mut scratch, &mut dx));
+                    println!(
+                        "{level:?} {c_in}->{c_out} {h}x{w} k{kh} s{stride}: fwd {fwd:.1} wgrad {wg:.1} igrad {ig:.1} GFLOP/s"
+                    );
+                }
+            });
         }
     }
 }
