@@ -1,5 +1,6 @@
 //! Same seed, same thread count → bit-identical parameters after training.
 
+use vtlift_learning::kernels::simd::{self, Level};
 use vtlift_learning::nn::{mlp, Activation, Conv2d};
 use vtlift_learning::{
     clip_grad_norm, Adam, AdamConfig, Graph, ImageBatch, ImageShift, Par, ParamStore, PixelMap,
@@ -81,4 +82,41 @@ fn identical_trainings_give_identical_bits() {
     assert_ne!(a, pool.install(|| train(8, Par::rayon(2))));
     // Our kernels split work so that the thread count does not matter either.
     assert_eq!(a, seq, "parallel and sequential runs differ");
+}
+
+/// The promise of `kernels::simd`: bits are reproducible, and independent of the thread
+/// count, on each level (every thread of the pool forced to it).
+#[test]
+fn every_level_is_deterministic_and_thread_count_independent() {
+    let mut runs = Vec::new();
+    for level in Level::ALL {
+        if !simd::skip_unless(level, &format!("determinism at {level:?}")) {
+            continue;
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .start_handler(move |_| simd::set_thread_level(Some(level)))
+            .build()
+            .unwrap();
+        let (a, b, seq) = simd::with_level(level, || {
+            let (a, b) = pool.install(|| (train(3, Par::rayon(2)), train(3, Par::rayon(2))));
+            (a, b, train(3, Par::Seq))
+        });
+        assert_eq!(a, b, "{level:?}: two parallel runs differ");
+        assert_eq!(a, seq, "{level:?}: parallel and sequential runs differ");
+        runs.push((level, a));
+    }
+    // Not promised, only reported: whether the levels happen to agree.
+    for w in runs.windows(2) {
+        println!(
+            "{:?} vs {:?}: {}",
+            w[0].0,
+            w[1].0,
+            if w[0].1 == w[1].1 {
+                "same bits"
+            } else {
+                "different bits"
+            }
+        );
+    }
 }

@@ -120,6 +120,23 @@ pub fn with_level<R>(level: Level, f: impl FnOnce() -> R) -> R {
     f()
 }
 
+/// Forces `level` on the current thread from now on (`None`: back to the process-wide
+/// level), e.g. in a thread pool's start handler so that its workers follow
+/// [`with_level`].
+///
+/// # Panics
+/// If this CPU lacks `level`.
+pub fn set_thread_level(level: Option<Level>) {
+    if let Some(l) = level {
+        assert!(
+            l.supported(),
+            "SIMD level {} is not supported by this CPU",
+            l.name()
+        );
+    }
+    FORCED.with(|c| c.set(level));
+}
+
 /// The best level of this CPU.
 pub fn detect() -> Level {
     static BEST: OnceLock<Level> = OnceLock::new();

@@ -85,7 +85,7 @@ pub fn input_grad_image(g: &ConvGeom, dyt: &[f32], w: &[f32], dcol: &mut Vec<f32
     );
     let b = faer::MatRef::from_row_major_slice(&w[..g.c_out * k], g.c_out, k);
     let c = faer::MatMut::from_row_major_slice_mut(&mut dcol[..p * k], p, k);
-    faer::linalg::matmul::matmul(c, faer::Accum::Replace, a, b, 1.0f32, faer::Par::Seq);
+    crate::kernels::gemm::matmul_views(c, faer::Accum::Replace, a, b, faer::Par::Seq);
     let (ow, s, hw) = (g.ow(), g.stride, g.h * g.w);
     for pix in 0..p {
         let (oy, ox) = (pix / ow, pix % ow);
