@@ -4,6 +4,7 @@ use faer::Par;
 
 use crate::graph::{BackwardCtx, Op, Var};
 use crate::kernels::gemm::{matmul, Operand};
+use crate::profile::{self, Phase};
 use crate::tensor::Tensor;
 
 /// Products with fewer multiply-adds than this run on one thread: below it, waking a
@@ -29,7 +30,9 @@ impl Op for MatMul {
         let (a, b, g) = (ctx.inputs[0], ctx.inputs[1], &ctx.grad);
         let (m, k, n) = (self.m, self.k, self.n);
         let p = gemm_par(ctx.par, m, n, k);
+        let flops = 2 * (m * n * k) as u64;
         let ga = ctx.needs[0].then(|| {
+            let _t = profile::timer(Phase::InputGrad, flops);
             let mut out = vec![0.0; m * k];
             matmul(
                 &mut out,
@@ -44,6 +47,7 @@ impl Op for MatMul {
             Tensor::from_parts(a.shape().to_vec(), out)
         });
         let gb = ctx.needs[1].then(|| {
+            let _t = profile::timer(Phase::WeightGrad, flops);
             let mut out = vec![0.0; k * n];
             matmul(
                 &mut out,
@@ -81,7 +85,9 @@ impl Op for Linear {
         let (x, w, g) = (ctx.inputs[0], ctx.inputs[1], &ctx.grad);
         let (m, i, o) = (self.rows, self.inp, self.out);
         let p = gemm_par(ctx.par, m, o, i);
+        let flops = 2 * (m * o * i) as u64;
         let gx = ctx.needs[0].then(|| {
+            let _t = profile::timer(Phase::InputGrad, flops);
             let mut out = vec![0.0; m * i];
             matmul(
                 &mut out,
@@ -96,6 +102,7 @@ impl Op for Linear {
             Tensor::from_parts(x.shape().to_vec(), out)
         });
         let gw = ctx.needs[1].then(|| {
+            let _t = profile::timer(Phase::WeightGrad, flops);
             let mut out = vec![0.0; o * i];
             matmul(
                 &mut out,
@@ -112,6 +119,7 @@ impl Op for Linear {
         let mut res = vec![gx, gw];
         if ctx.inputs.len() == 3 {
             res.push(ctx.needs[2].then(|| {
+                let _t = profile::timer(Phase::WeightGrad, 0);
                 let mut acc = vec![0.0; o];
                 add_column_sums(g.data(), o, &mut acc);
                 Tensor::from_parts(vec![o], acc)
@@ -135,6 +143,7 @@ impl<'g> Var<'g> {
             b.shape()
         );
         let (m, k, n) = (a.shape()[0], a.shape()[1], b.shape()[1]);
+        let t = profile::timer(Phase::Forward, 2 * (m * n * k) as u64);
         let mut out = vec![0.0; m * n];
         matmul(
             &mut out,
@@ -146,6 +155,7 @@ impl<'g> Var<'g> {
             false,
             gemm_par(self.g.par(), m, n, k),
         );
+        drop(t);
         self.g
             .push_op(Tensor::from_parts(vec![m, n], out), &[self, other], || {
                 MatMul { m, k, n }
@@ -173,6 +183,7 @@ impl<'g> Var<'g> {
             w.shape()
         );
         let m = x.numel() / i.max(1);
+        let t = profile::timer(Phase::Forward, 2 * (m * o * i) as u64);
         let mut out = vec![0.0; m * o];
         let accumulate = if let Some(b) = bias {
             let bv = b.value();
@@ -194,6 +205,7 @@ impl<'g> Var<'g> {
             accumulate,
             gemm_par(self.g.par(), m, o, i),
         );
+        drop(t);
         let mut shape = x.shape().to_vec();
         *shape.last_mut().expect("rank >= 1") = o;
         let y = Tensor::from_parts(shape, out);

@@ -97,6 +97,7 @@ impl Adam {
     /// One update of every parameter of `ps` that has an accumulated gradient. Gradients
     /// are left in place (call [`ParamStore::zero_grad`] before the next accumulation).
     pub fn step(&mut self, ps: &mut ParamStore) -> Result<()> {
+        let _t = crate::profile::timer(crate::profile::Phase::Optimizer, 0);
         if ps.len() != self.state.len() {
             return Err(Error::LayoutMismatch(format!(
                 "optimiser built for {} parameters, store has {}",

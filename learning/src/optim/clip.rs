@@ -25,6 +25,7 @@ pub fn grad_norm(ps: &ParamStore) -> f32 {
 /// clipping, like `clip_grad_norm_(params, max_norm)`. With `error_if_nonfinite` a NaN or
 /// infinite norm is an error and the gradients are left untouched.
 pub fn clip_grad_norm(ps: &mut ParamStore, max_norm: f32, error_if_nonfinite: bool) -> Result<f32> {
+    let _t = crate::profile::timer(crate::profile::Phase::Optimizer, 0);
     let norm = grad_norm(ps);
     if error_if_nonfinite && !norm.is_finite() {
         return Err(Error::NonFinite("gradient norm".into()));

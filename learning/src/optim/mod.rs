@@ -12,5 +12,6 @@ use crate::nn::ParamStore;
 /// EMA / Polyak update of a target copy: `target ← target + rate·(source − target)`
 /// (PyTorch's `torch._foreach_lerp_(target, source, rate)`).
 pub fn ema_update(target: &mut ParamStore, source: &ParamStore, rate: f32) -> Result<()> {
+    let _t = crate::profile::timer(crate::profile::Phase::Optimizer, 0);
     target.lerp_from(source, rate)
 }

@@ -15,6 +15,7 @@ use vtlift_rng::Rng;
 
 use crate::graph::{BackwardCtx, Graph, Op, Var};
 use crate::kernels::conv::{self as k, ConvGeom, LANES};
+use crate::profile::{self, Phase};
 use crate::tensor::{ImageBatch, Tensor};
 
 mod source;
@@ -93,6 +94,7 @@ fn run_forward(
     b: Option<&Tensor>,
     relu: bool,
 ) -> Vec<f32> {
+    let _t = profile::timer(Phase::Forward, macs(geom, n) * 2);
     let wp = k::pack_weight(geom, w.data());
     let zero = vec![0.0; geom.c_out];
     let bias = b.map_or(zero.as_slice(), |t| t.data());
@@ -121,6 +123,15 @@ fn run_forward(
     out
 }
 
+/// Multiply-adds of one pass (forward or either gradient) over `n` images.
+fn macs(g: &ConvGeom, n: usize) -> u64 {
+    (g.c_out * g.k() * g.pixels() * n) as u64
+}
+
+/// What one block of images returns: packed dW, dB, and the seconds spent on the weight
+/// and the input gradient (0 unless profiling).
+type BlockGrads = (Vec<f32>, Vec<f32>, [f64; 2]);
+
 /// Gradients of one block of images: (packed dW, dB), writing dX into `dx` when given.
 fn grad_block(
     conv: &Conv,
@@ -130,7 +141,7 @@ fn grad_block(
     gy: &Tensor,
     block: usize,
     mut dx: Option<&mut [f32]>,
-) -> (Vec<f32>, Vec<f32>) {
+) -> BlockGrads {
     let g = &conv.geom;
     let (pix, cp, ol, il) = (g.pixels(), g.c_pad(), g.out_len(), g.in_len());
     let mut dwp = vec![0.0f32; g.blocks() * g.k() * LANES];
@@ -139,13 +150,17 @@ fn grad_block(
     let mut scratch = Scratch::default();
     let mut igrad_scratch = Vec::new();
     let start = block * GRAD_BLOCK;
+    let mut secs = [0.0; 2];
     for n in start..(start + GRAD_BLOCK).min(conv.n) {
+        let t = profile::now();
         let gyn = &gy.data()[n * ol..(n + 1) * ol];
         let yn = &y.data()[n * ol..(n + 1) * ol];
         k::output_grad_to_pixel_major(g, gyn, yn, conv.relu, &mut dyt, &mut db);
         let x = conv.source.image(n, g, &mut scratch.image);
         k::weight_grad_image(g, x, &dyt, &mut dwp);
+        secs[0] += profile::since(t);
         if let Some(dx) = dx.as_deref_mut() {
+            let t = profile::now();
             let off = (n - start) * il;
             k::input_grad_image(
                 g,
@@ -155,13 +170,15 @@ fn grad_block(
                 &mut igrad_scratch,
                 &mut dx[off..off + il],
             );
+            secs[1] += profile::since(t);
         }
     }
-    (dwp, db)
+    (dwp, db, secs)
 }
 
 impl Op for Conv {
     fn backward(&self, ctx: BackwardCtx<'_>) -> Vec<Option<Tensor>> {
+        let started = profile::now();
         let g = &self.geom;
         let w = ctx.inputs[self.w_at];
         let need_x = self.w_at == 1 && ctx.needs[0];
@@ -180,7 +197,7 @@ impl Op for Conv {
         };
         let wi = wi.as_slice();
         let parallel = matches!(ctx.par, Par::Rayon(t) if t.get() > 1) && nblocks > 1;
-        let partials: Vec<(Vec<f32>, Vec<f32>)> = match (need_x, parallel) {
+        let partials: Vec<BlockGrads> = match (need_x, parallel) {
             (true, true) => dx
                 .par_chunks_mut(GRAD_BLOCK * il)
                 .enumerate()
@@ -202,7 +219,10 @@ impl Op for Conv {
         let mut dw = vec![0.0f32; g.c_out * g.k()];
         let mut db = vec![0.0f32; g.c_out];
         let mut dwp = vec![0.0f32; g.blocks() * g.k() * LANES];
-        for (pw, pb) in &partials {
+        let mut secs = [0.0f64; 2];
+        for (pw, pb, ps) in &partials {
+            secs[0] += ps[0];
+            secs[1] += ps[1];
             for (a, b) in dwp.iter_mut().zip(pw) {
                 *a += b;
             }
@@ -211,6 +231,17 @@ impl Op for Conv {
             }
         }
         k::unpack_add_weight(g, &dwp, &mut dw);
+        if started.is_some() {
+            let wall = profile::since(started);
+            let share = secs[0] / (secs[0] + secs[1]).max(f64::MIN_POSITIVE);
+            let m2 = 2 * macs(g, self.n);
+            profile::add(Phase::WeightGrad, wall * share, m2);
+            profile::add(
+                Phase::InputGrad,
+                wall * (1.0 - share),
+                if need_x { m2 } else { 0 },
+            );
+        }
         let mut out = Vec::with_capacity(ctx.inputs.len());
         if self.w_at == 1 {
             out.push(need_x.then(|| Tensor::from_parts(ctx.inputs[0].shape().to_vec(), dx)));
