@@ -26,7 +26,9 @@ fn phases_get_their_flops_only_while_enabled() {
     let mut opt = Adam::new(AdamConfig::default(), &ps);
     profile::reset();
     step(&mut ps, &mut opt, &conv, w);
-    assert!(profile::totals().iter().all(|t| t.flops == 0 && t.seconds == 0.0));
+    assert!(profile::totals()
+        .iter()
+        .all(|t| t.flops == 0 && t.seconds == 0.0));
     profile::enable(true);
     step(&mut ps, &mut opt, &conv, w);
     profile::enable(false);

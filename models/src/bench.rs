@@ -535,6 +535,44 @@ fn report(flops: u64, best: f64, median: f64, log: Vec<Value>, per_item: usize) 
     })
 }
 
+/// Per-phase profile of `steps` more calls of `f` (after the timed repeats): for each phase
+/// seconds and GFLOP per call, GFLOP/s and share of the call; `other` is the rest of the
+/// call (activations, norms, losses, data handling).
+fn profile_of(steps: usize, mut f: impl FnMut() -> BenchResult<()>) -> BenchResult<Value> {
+    use vtlift_learning::profile::{self, Phase};
+    let steps = steps.max(1);
+    profile::reset();
+    profile::enable(true);
+    let t = Instant::now();
+    let run = (0..steps).try_for_each(|_| f());
+    let wall = t.elapsed().as_secs_f64() / steps as f64;
+    profile::enable(false);
+    run?;
+    let totals = profile::totals();
+    let mut out = serde_json::Map::new();
+    let mut listed = 0.0;
+    for (p, tot) in Phase::ALL.iter().zip(totals) {
+        let sec = tot.seconds / steps as f64;
+        let gflop = tot.flops as f64 / steps as f64 / 1e9;
+        listed += sec;
+        out.insert(
+            p.name().into(),
+            json!({
+                "ms_per_step": sec * 1e3,
+                "gflop_per_step": gflop,
+                "gflops_per_s": if tot.flops > 0 { json!(gflop / sec) } else { Value::Null },
+                "share": sec / wall,
+            }),
+        );
+    }
+    out.insert(
+        "other".into(),
+        json!({"ms_per_step": (wall - listed) * 1e3, "share": (wall - listed) / wall}),
+    );
+    out.insert("ms_per_step".into(), json!(wall * 1e3));
+    Ok(Value::Object(out))
+}
+
 fn run(steps: usize, threads: usize) -> BenchResult<Value> {
     let par = if threads > 1 {
         Par::rayon(threads)
@@ -551,7 +589,9 @@ fn run(steps: usize, threads: usize) -> BenchResult<Value> {
         let wm_batch = WmBatch::new(WM_BATCH, &mut rng)?;
         let mut wm = WmTrainer::new(par);
         let (best, med, log) = time_it(steps, || wm.step(&wm_batch).map(|_| ()))?;
-        report(wm_flops(WM_BATCH), best, med, log, 1)
+        let mut r = report(wm_flops(WM_BATCH), best, med, log, 1);
+        r["profile"] = profile_of(steps, || wm.step(&wm_batch).map(|_| ()))?;
+        r
     } else {
         skipped()
     };
@@ -570,7 +610,9 @@ fn run(steps: usize, threads: usize) -> BenchResult<Value> {
         };
         let mut iql = IqlTrainer::new(par);
         let (best, med, log) = time_it(steps.div_ceil(2), || iql.step(&iql_batch).map(|_| ()))?;
-        report(iql_flops(IQL_BATCH), best, med, log, 1)
+        let mut r = report(iql_flops(IQL_BATCH), best, med, log, 1);
+        r["profile"] = profile_of(steps.div_ceil(2), || iql.step(&iql_batch).map(|_| ()))?;
+        r
     } else {
         skipped()
     };
@@ -582,6 +624,8 @@ fn run(steps: usize, threads: usize) -> BenchResult<Value> {
         "gflops": val(&wm_rep, "gflops_per_s_median"),
         "threads": threads,
         "simd": format!("{:?}", vtlift_learning::kernels::simd::level()),
+        "simd_level": vtlift_learning::kernels::simd::level().name(),
+        "simd_best_on_cpu": vtlift_learning::kernels::simd::detect().name(),
         "wm_train": wm_rep,
         "encoder_fwd": {"wm_encoder": enc_rep, "reactive_encoder": rx_rep},
         "iql_update": iql_rep,
@@ -622,6 +666,8 @@ fn encoder_reports(steps: usize, par: Par, rng: &mut Rng) -> BenchResult<(Value,
 /// Runs the learning benchmark and returns its JSON report. `steps` timed calls per repeat
 /// (half as many for the IQL update), `threads` worker threads (0: all cores).
 pub fn learning_bench(steps: usize, threads: usize) -> Result<serde_json::Value, String> {
+    // A bad VTLIFT_SIMD is an error here rather than a panic inside the first kernel.
+    vtlift_learning::kernels::simd::from_env(std::env::var("VTLIFT_SIMD").ok().as_deref())?;
     crate::in_pool(threads, |threads| run(steps, threads))?
 }
 
