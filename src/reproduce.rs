@@ -31,7 +31,7 @@ use vtlift_sim::provenance::FileHash;
 pub struct ReproduceArgs {
     /// smoke: every stage in about a minute (CI); quick: real small training, under 15
     /// minutes on 2 cores; study: the study's data, training budgets and 120 test conditions.
-    #[arg(long, default_value = "quick")]
+    #[arg(long, default_value = "headline")]
     pub preset: String,
     /// Output directory (default `runs/<preset>`).
     #[arg(long)]
@@ -350,6 +350,9 @@ fn test_conditions(per_domain: usize) -> Vec<Condition> {
 
 pub fn run(a: ReproduceArgs) -> Result<()> {
     let plan = plan(&a.preset)?;
+    if let Some(w) = not_evidence(&plan) {
+        eprintln!("{w}");
+    }
     let backend = vtlift_sim::backend::BackendKind::parse(&a.backend)
         .with_context(|| format!("unknown backend `{}` (rapier or mujoco)", a.backend))?;
     let out = a
@@ -517,15 +520,34 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         false,
         plan.comparable,
     )?;
+    let groups = vtlift_eval::table1::group_outcomes(&records);
+    let headline = vtlift_eval::table1::headline(
+        &groups,
+        plan.resamples,
+        vtlift_eval::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
+    );
     let summary = summary_markdown(
         &ctx,
+        &plan,
+        &headline,
         &eval_dir,
         &forecast_dir,
         t_all.elapsed().as_secs_f64(),
     )?;
     write_atomic(out.join("summary.md"), summary.as_bytes())?;
     println!("{summary}");
-    eprintln!("wrote {}", out.join("summary.md").display());
+    if let Some(w) = not_evidence(&plan) {
+        println!("{w}\n");
+    }
+    for line in &headline {
+        println!("{line}");
+    }
+    println!(
+        "Report: {}; tables: {}, {}",
+        out.join("summary.md").display(),
+        eval_dir.display(),
+        forecast_dir.display()
+    );
     Ok(())
 }
 
@@ -637,16 +659,49 @@ fn count_files(dir: &Path, ext: &str) -> usize {
     walk(dir, ext)
 }
 
+/// The warning a preset too small to mean anything prints first.
+fn not_evidence(plan: &Plan) -> Option<String> {
+    (!plan.comparable).then(|| {
+        format!(
+            "NOT EVIDENCE: this preset ({} training budgets, {} test condition(s) per domain) \
+             checks that every stage runs; its numbers say nothing about the study, and the \
+             study's are not shown beside them. Run `--preset headline` or `--preset study` \
+             for results.",
+            plan.learner_preset, plan.per_domain
+        )
+    })
+}
+
 fn summary_markdown(
     ctx: &Ctx,
+    plan: &Plan,
+    headline: &[String],
     eval_dir: &Path,
     forecast_dir: &Path,
     this_run_s: f64,
 ) -> Result<String> {
-    let mut s = format!(
-        "# vtlift reproduce --preset {}\n\n## Stages\n\n| stage | wall s | produced | reused |\n|---|---:|---:|---:|\n",
-        ctx.preset
+    let mut s = format!("# vtlift reproduce --preset {}\n\n", ctx.preset);
+    if let Some(w) = not_evidence(plan) {
+        s += &format!("> **{w}**\n\n");
+    }
+    if !headline.is_empty() {
+        s += "## Headline\n\n";
+        for l in headline {
+            s += &format!("- {l}\n");
+        }
+        s += "\n";
+    }
+    s += &format!(
+        "Policies: {}; {} study test condition(s) per domain; world models {}.\n\n",
+        plan.methods,
+        plan.per_domain,
+        plan.world_models
+            .iter()
+            .map(|(m, k)| format!("{m}-s{k}"))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
+    s += "## Stages\n\n| stage | wall s | produced | reused |\n|---|---:|---:|---:|\n";
     let mut total = 0.0;
     for st in &ctx.stages.stages {
         total += st.wall_s;
@@ -669,4 +724,53 @@ fn summary_markdown(
         s += &format!("## {title}\n\n{}\n\n", body.trim_end());
     }
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 24: the headline is the study's data, one VT and one vision world model at the
+    /// study's budget, and the four policies of its central comparison on all 120 conditions.
+    #[test]
+    fn the_headline_plan_is_the_studys_central_comparison() {
+        let p = plan("headline").unwrap();
+        assert_eq!(p.collect_preset, "study");
+        assert_eq!(
+            crate::protocol_cmd::collection_conditions(p.collect_preset)
+                .unwrap()
+                .len(),
+            336
+        );
+        assert_eq!(p.learner_preset, "study");
+        assert_eq!(p.world_models, vec![("vt", 0), ("v", 0)]);
+        assert!(!p.learners);
+        let ms = vtlift_eval::methods::study_methods();
+        let names: Vec<&str> = p.methods.split(',').collect();
+        assert_eq!(names, ["script", "ffb", "reactive-guard", "model-guard-s0"]);
+        assert!(names.iter().all(|n| ms.iter().any(|m| m == n)));
+        assert_eq!(test_conditions(p.per_domain).len(), 120);
+        assert!(p.comparable && not_evidence(&p).is_none());
+        assert_eq!(p.resamples, 2000);
+        // The default of `reproduce` is the headline.
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Cli {
+            #[command(flatten)]
+            a: ReproduceArgs,
+        }
+        assert_eq!(Cli::parse_from(["x"]).a.preset, "headline");
+    }
+
+    #[test]
+    fn small_presets_say_they_are_not_evidence() {
+        for name in ["smoke", "quick"] {
+            let p = plan(name).unwrap();
+            assert!(!p.comparable && p.learners && p.methods == "study");
+            assert!(not_evidence(&p).unwrap().contains("NOT EVIDENCE"));
+        }
+        let s = plan("study").unwrap();
+        assert!(s.comparable && s.world_models.len() == 6 && s.per_domain == 30);
+        assert!(plan("huge").unwrap_err().to_string().contains("headline"));
+    }
 }

@@ -524,6 +524,46 @@ pub fn contrast_table(
     t
 }
 
+/// The headline in words: for each of the study's model-assisted contrasts whose groups ran
+/// (Model+G − Reactive+G, Model+G − FFB), one line with both groups' in-distribution joint
+/// success, the difference with its 95% interval, and the study's.
+pub fn headline(
+    groups: &BTreeMap<String, GroupOutcomes>,
+    resamples: usize,
+    seed: u64,
+) -> Vec<String> {
+    let id_j = |g: &str| groups.get(g).and_then(|o| domain_mean(o, Domain::Id)).map(|v| 100.0 * v[0]);
+    let mut lines = Vec::new();
+    for (a, b) in [("model-guard", "reactive-guard"), ("model-guard", "ffb")] {
+        let (Some(ja), Some(jb)) = (id_j(a), id_j(b)) else {
+            continue;
+        };
+        let Some(Some(d)) = contrast(groups, a, b, resamples, seed).map(|c| c.id) else {
+            continue;
+        };
+        let d = d.scaled(100.0);
+        let study = STUDY_CONTRASTS
+            .iter()
+            .find(|c| c.a == a && c.b == b)
+            .map(|c| format!("; the study: {:+.1} [{:+.1}, {:+.1}]", c.id[0], c.id[1], c.id[2]))
+            .unwrap_or_default();
+        let n = groups[a]
+            .by_condition
+            .keys()
+            .filter(|k| k.0 == Domain::Id)
+            .count();
+        lines.push(format!(
+            "{} {ja:.1} % vs {} {jb:.1} % joint success in distribution ({:+.1} pp [{:+.1}, {:+.1}], {n} conditions){study}",
+            label(a),
+            label(b),
+            d.point,
+            d.lo,
+            d.hi
+        ));
+    }
+    lines
+}
+
 /// Training-seed variation: per group with several policies, each policy's ID and pooled
 /// joint success (%) and the ID span, computed from the same records as Table 1.
 pub fn seed_table(records: &[EpisodeRecord]) -> Table {

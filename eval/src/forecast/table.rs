@@ -485,6 +485,11 @@ pub fn markdown(r: &ForecastReport) -> String {
             st.map_or("".into(), |s| fmt_fixed(s.vt_joint_pct, 1)),
         ]);
     }
+    // The study's columns only beside a run of the study's own evaluation.
+    if r.config.preset != "study" {
+        t.drop_columns("Study");
+        t.title = "Table 2: common script-trajectory forecasts (not comparable with the study: smaller evaluation)".into();
+    }
     let mut ci = Table::new(
         "MAE with 95% environment-bootstrap intervals (N)",
         format!(
