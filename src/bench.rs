@@ -40,6 +40,16 @@ enum BenchWhat {
         #[arg(long, default_value_t = 2)]
         episodes: usize,
     },
+    /// Statistics: the paired bootstrap of Tables 1 and 3 (34 policies × 120 conditions),
+    /// the count-matrix GEMM against the loop over draws, in the same sitting.
+    Stats {
+        /// Print one JSON line.
+        #[arg(long)]
+        json: bool,
+        /// Repeats (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
     /// Neural-network engine: world-model training steps, encoder images/s, IQL updates, GFLOP/s.
     Learning {
         /// Print one JSON line.
@@ -52,6 +62,24 @@ enum BenchWhat {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+}
+
+/// The CPU's model name (from /proc/cpuinfo) and the NN kernels' SIMD level, for every figure.
+fn machine() -> Value {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into());
+    json!({
+        "cpu": model,
+        "cores": std::thread::available_parallelism().map_or(1, |n| n.get()),
+        "simd": format!("{:?}", vtlift_learning::kernels::simd::level()),
+    })
 }
 
 /// CPU seconds this process has used (user + system), from /proc/self/stat; `None` elsewhere.
@@ -134,8 +162,47 @@ fn bench_env(kind: BackendKind, episodes: usize) -> Result<(f64, Option<f64>)> {
     Ok((n / wall, cpu.map(|c| n / c)))
 }
 
+/// The study's bootstrap workload: 34 policies' per-condition joint success on 120
+/// conditions (4 strata of 30), resampled 2,000 times; every policy's resampled means, as
+/// Tables 1 and 3 need them. Median seconds of `repeats` runs of the GEMM path and of the
+/// loop over draws, and their ratio.
+fn bench_stats(repeats: usize) -> Value {
+    use vtlift_eval::stats::bootstrap::BootstrapPlan;
+    let strata: Vec<usize> = (0..4).flat_map(|d| std::iter::repeat_n(d, 30)).collect();
+    let mut rng = vtlift_rng::Rng::for_purpose(1, "bench-stats");
+    let cols: Vec<Vec<f64>> = (0..34)
+        .map(|_| (0..120).map(|_| rng.below(2) as f64).collect())
+        .collect();
+    let refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
+    let plan = BootstrapPlan::study(&strata);
+    let median = |f: &dyn Fn() -> f64| {
+        let mut t: Vec<f64> = (0..repeats.max(1))
+            .map(|_| {
+                let t0 = Instant::now();
+                std::hint::black_box(f());
+                t0.elapsed().as_secs_f64()
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        t[t.len() / 2]
+    };
+    let gemm = median(&|| plan.resampled_means_of(&refs).iter().map(|v| v[0]).sum());
+    let looped = median(&|| refs.iter().map(|c| plan.resampled_means_loop(c)[0]).sum());
+    let t0 = Instant::now();
+    let _ = BootstrapPlan::study(&strata);
+    json!({
+        "machine": machine(),
+        "workload": "34 policies x 120 conditions, 2,000 resamples (Tables 1 and 3)",
+        "gemm_s": gemm,
+        "loop_s": looped,
+        "ratio_loop_over_gemm": looped / gemm,
+        "plan_draw_s": t0.elapsed().as_secs_f64(),
+    })
+}
+
 pub fn run(args: BenchArgs) -> Result<()> {
     match args.what {
+        BenchWhat::Stats { json, repeats } => print_json(&bench_stats(repeats), json),
         BenchWhat::Sim { json, actions } => {
             let mut out = serde_json::Map::new();
             let mut per = Vec::new();

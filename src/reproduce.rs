@@ -29,8 +29,10 @@ use vtlift_sim::provenance::FileHash;
 
 #[derive(Args)]
 pub struct ReproduceArgs {
-    /// smoke: every stage in about a minute (CI); quick: real small training, under 15
-    /// minutes on 2 cores; study: the study's data, training budgets and 120 test conditions.
+    /// headline (default): the study's data, one VT and one vision world model at its budget,
+    /// Script/FFB/Reactive+guard/Model+guard on the 120 test conditions, forecasts (about 13
+    /// minutes on 2 cores); study: the whole study (hours); quick, smoke: every stage at small
+    /// budgets (not evidence).
     #[arg(long, default_value = "headline")]
     pub preset: String,
     /// Output directory (default `runs/<preset>`).
@@ -721,6 +723,11 @@ fn summary_markdown(
     ] {
         let body = std::fs::read_to_string(&path)
             .with_context(|| format!("reading {}", path.display()))?;
+        // A table without rows (e.g. seed variation with one seed per group) is left out.
+        let rows = body.lines().filter(|l| l.starts_with('|')).count();
+        if rows <= 2 {
+            continue;
+        }
         s += &format!("## {title}\n\n{}\n\n", body.trim_end());
     }
     Ok(s)

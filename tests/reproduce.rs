@@ -18,11 +18,11 @@ fn reproduce(out: &Path) -> (String, String) {
     (so, se)
 }
 
-/// The `| FFB | vtlift | …` row of a Table 1 in Markdown.
+/// The `| FFB | …` row of a Table 1 in Markdown (the smoke preset shows no study rows).
 fn ffb_row(table: &str) -> String {
     table
         .lines()
-        .find(|l| l.starts_with("| FFB | vtlift"))
+        .find(|l| l.starts_with("| FFB |"))
         .unwrap_or_else(|| panic!("no FFB row in\n{table}"))
         .to_string()
 }
@@ -71,6 +71,9 @@ fn smoke_preset_runs_every_stage_and_tables_follow_the_records() {
         assert!(summary.contains(&format!("| {stage} |")), "{summary}");
     }
     assert!(summary.contains("## Table 2") && summary.contains("WM-RL VT − IQL VT"));
+    // Issue 24: a smoke run says it is not evidence and shows no study numbers.
+    assert!(summary.contains("NOT EVIDENCE"), "{summary}");
+    assert!(!summary.contains("| study |"), "{summary}");
     assert!(
         !log.contains("finished earlier"),
         "nothing to reuse on a fresh run:\n{log}"
@@ -100,7 +103,8 @@ fn smoke_preset_runs_every_stage_and_tables_follow_the_records() {
     let table_after = std::fs::read_to_string(out.join("eval/table1.md")).unwrap();
     let (before, after) = (ffb_row(&table_before), ffb_row(&table_after));
     assert_ne!(before, after, "Table 1 did not follow the edited record");
-    let id_cell = |row: &str| row.split('|').nth(4).unwrap().trim().to_string();
+    // | Method | n | ID | …
+    let id_cell = |row: &str| row.split('|').nth(3).unwrap().trim().to_string();
     let j = |cell: &str| cell.split('/').next().unwrap().parse::<f64>().unwrap();
     assert_eq!((j(&id_cell(&before)) - j(&id_cell(&after))).abs(), 100.0);
 

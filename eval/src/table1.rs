@@ -432,6 +432,8 @@ pub struct Contrast {
     pub id: Option<Estimate>,
     /// Pooled estimate over the domains both groups cover, stratified by domain.
     pub pooled: Option<Estimate>,
+    /// Shared conditions: (ID, pooled).
+    pub n: (usize, usize),
 }
 
 /// Paired bootstrap contrast of joint success between two groups on their shared conditions.
@@ -468,6 +470,7 @@ pub fn contrast(
         b: b.into(),
         id: est(&id),
         pooled: est(&keys),
+        n: (id.len(), keys.len()),
     })
 }
 
@@ -481,7 +484,7 @@ pub fn contrast_table(
     let mut t = Table::new(
         "Joint-success contrasts: difference in percentage points [95% CI]",
         format!("Paired environment bootstrap, {resamples} resamples, seed {seed}, identical draws across methods; pooled numbers stratified by domain. Not multiplicity adjusted."),
-        ["Contrast", "ID", "study ID", "Pooled", "study pooled"],
+        ["Contrast", "conditions (ID/pooled)", "ID", "study ID", "Pooled", "study pooled"],
     );
     t.label = "tab:contrasts".into();
     let fmt_study = |v: [f64; 3]| format!("{:+.1} [{:+.1}, {:+.1}]", v[0], v[1], v[2]);
@@ -490,6 +493,7 @@ pub fn contrast_table(
         if let Some(c) = contrast(groups, a, b, resamples, seed) {
             t.push_row([
                 name.to_string(),
+                format!("{}/{}", c.n.0, c.n.1),
                 c.id.as_ref()
                     .map(fmt_contrast_pp)
                     .unwrap_or_else(|| "–".into()),
@@ -509,6 +513,7 @@ pub fn contrast_table(
         if let Some(c) = contrast(groups, a, b, resamples, seed) {
             t.push_row([
                 format!("{} − {}", label(a), label(b)),
+                format!("{}/{}", c.n.0, c.n.1),
                 c.id.as_ref()
                     .map(fmt_contrast_pp)
                     .unwrap_or_else(|| "–".into()),
@@ -532,7 +537,12 @@ pub fn headline(
     resamples: usize,
     seed: u64,
 ) -> Vec<String> {
-    let id_j = |g: &str| groups.get(g).and_then(|o| domain_mean(o, Domain::Id)).map(|v| 100.0 * v[0]);
+    let id_j = |g: &str| {
+        groups
+            .get(g)
+            .and_then(|o| domain_mean(o, Domain::Id))
+            .map(|v| 100.0 * v[0])
+    };
     let mut lines = Vec::new();
     for (a, b) in [("model-guard", "reactive-guard"), ("model-guard", "ffb")] {
         let (Some(ja), Some(jb)) = (id_j(a), id_j(b)) else {
@@ -545,7 +555,12 @@ pub fn headline(
         let study = STUDY_CONTRASTS
             .iter()
             .find(|c| c.a == a && c.b == b)
-            .map(|c| format!("; the study: {:+.1} [{:+.1}, {:+.1}]", c.id[0], c.id[1], c.id[2]))
+            .map(|c| {
+                format!(
+                    "; the study: {:+.1} [{:+.1}, {:+.1}]",
+                    c.id[0], c.id[1], c.id[2]
+                )
+            })
             .unwrap_or_default();
         let n = groups[a]
             .by_condition
@@ -618,4 +633,41 @@ pub fn seed_table(records: &[EpisodeRecord]) -> Table {
         }
     }
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn group(successes: usize) -> GroupOutcomes {
+        GroupOutcomes {
+            n_policies: 1,
+            by_condition: (0..30)
+                .map(|i| {
+                    let j = if i < successes { 1.0 } else { 0.0 };
+                    ((Domain::Id, i), [j, 1.0, 0.0])
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_headline_states_both_rates_the_difference_and_the_study() {
+        let groups = BTreeMap::from([
+            ("model-guard".to_string(), group(28)),
+            ("reactive-guard".to_string(), group(22)),
+        ]);
+        let lines = headline(&groups, 2000, 20_401_010);
+        assert_eq!(lines.len(), 1, "FFB did not run: one contrast");
+        let l = &lines[0];
+        assert!(
+            l.starts_with("Model+guard 93.3 % vs Reactive+guard 73.3 % joint success in distribution (+20.0 pp ["),
+            "{l}"
+        );
+        assert!(
+            l.contains("30 conditions") && l.ends_with("the study: +20.0 [+6.7, +33.4]"),
+            "{l}"
+        );
+        assert!(headline(&BTreeMap::new(), 2000, 1).is_empty());
+    }
 }

@@ -75,16 +75,13 @@ fn collect_train_forecast_smoke() {
         // One calibration episode: the radii are infinite and everything is covered.
         assert_eq!(v[8], 100.0);
     }
+    // A smoke evaluation is not comparable with the study: its columns are left out of the
+    // main table (issue 24), and the title says why.
     let md = std::fs::read_to_string(out.join("table2.md")).unwrap();
-    for study in [
-        "0.939/2.567",
-        "0.189/0.448",
-        "0.106/0.444",
-        "90.0",
-        "0.772/1.690",
-        "65.6",
-    ] {
-        assert!(md.contains(study), "study number {study} beside ours");
+    assert!(md.contains("not comparable with the study"), "{md}");
+    let main = md.split("MAE with 95%").next().unwrap();
+    for study in ["0.939/2.567", "0.189/0.448", "0.106/0.444", "0.772/1.690"] {
+        assert!(!main.contains(study), "study number {study} beside a smoke run");
     }
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("forecast.json")).unwrap()).unwrap();

@@ -42,6 +42,7 @@
 //!
 //! [`percentile`]: super::percentile
 
+use faer::Mat;
 use serde::{Deserialize, Serialize};
 use vtlift_rng::Rng;
 
@@ -102,6 +103,9 @@ pub struct BootstrapPlan {
     /// Row `r` (length `N`) holds resample `r`'s environment indices, stratum by stratum in
     /// ascending stratum id, `n_k` entries each.
     draws: Vec<usize>,
+    /// `counts[(r, e)]`: how often resample `r` drew environment `e` (B × N). A resampled
+    /// mean is `(counts · x)_r / N`, so every statistic of a plan is one GEMM.
+    counts: Mat<f64>,
 }
 
 impl BootstrapPlan {
@@ -129,11 +133,19 @@ impl BootstrapPlan {
                 }
             }
         }
+        let n = strata.len();
+        let mut counts = Mat::<f64>::zeros(n_resamples, n);
+        for (r, row) in draws.chunks_exact(n).enumerate() {
+            for &e in row {
+                counts[(r, e)] += 1.0;
+            }
+        }
         BootstrapPlan {
             seed,
             n_resamples,
             strata: strata.to_vec(),
             draws,
+            counts,
         }
     }
 
@@ -178,11 +190,63 @@ impl BootstrapPlan {
     /// # Panics
     /// If `values.len() != n_envs()`.
     pub fn resampled_means(&self, values: &[f64]) -> Vec<f64> {
+        self.resampled_means_of(&[values]).remove(0)
+    }
+
+    /// The bootstrap distributions of several value columns at once (each `n_envs()` long):
+    /// `out[j][r]` is resample `r`'s mean of column `j`, all from one GEMM of the count matrix
+    /// against the (environments × columns) value matrix. For values that are small integers
+    /// (0/1 outcomes and their paired differences) every sum is exact, so the numbers equal
+    /// [`BootstrapPlan::resampled_means_loop`]'s bit for bit; for other values the last bit
+    /// may differ (another summation order). A non-finite value makes every resampled mean of
+    /// its column non-finite (`0 · NaN` is NaN).
+    ///
+    /// # Panics
+    /// If a column's length is not `n_envs()`.
+    pub fn resampled_means_of(&self, columns: &[&[f64]]) -> Vec<Vec<f64>> {
+        let n = self.n_envs() as f64;
+        let sums = self.resampled_sums(columns);
+        (0..columns.len())
+            .map(|j| (0..self.n_resamples).map(|r| sums[(r, j)] / n).collect())
+            .collect()
+    }
+
+    /// Per resample and column, the sum over the drawn environments (B × columns): the
+    /// count matrix times the (environments × columns) value matrix.
+    fn resampled_sums(&self, columns: &[&[f64]]) -> Mat<f64> {
+        for c in columns {
+            self.check_len("values", c);
+        }
+        let v = Mat::<f64>::from_fn(self.n_envs(), columns.len(), |e, j| columns[j][e]);
+        let mut sums = Mat::<f64>::zeros(self.n_resamples, columns.len());
+        faer::linalg::matmul::matmul(
+            sums.as_mut(),
+            faer::Accum::Replace,
+            self.counts.as_ref(),
+            v.as_ref(),
+            1.0,
+            faer::Par::Seq,
+        );
+        sums
+    }
+
+    /// The reference for [`BootstrapPlan::resampled_means`]: the loop over each resample's
+    /// draws (kept for the tests and the statistics benchmark).
+    pub fn resampled_means_loop(&self, values: &[f64]) -> Vec<f64> {
         self.check_len("values", values);
         let n = self.n_envs() as f64;
         self.draws
             .chunks_exact(self.n_envs())
             .map(|row| row.iter().map(|&e| values[e]).sum::<f64>() / n)
+            .collect()
+    }
+
+    /// [`BootstrapPlan::mean_ci`] of several columns from one GEMM.
+    pub fn mean_cis(&self, columns: &[&[f64]], level: f64) -> Vec<Estimate> {
+        self.resampled_means_of(columns)
+            .into_iter()
+            .zip(columns)
+            .map(|(dist, c)| interval(mean(c), dist, level))
             .collect()
     }
 
@@ -222,14 +286,9 @@ impl BootstrapPlan {
         self.check_len("den", den);
         let ratio = |s: f64, c: f64| if c == 0.0 { f64::NAN } else { s / c };
         let point = ratio(num.iter().sum(), den.iter().sum());
-        let dist: Vec<f64> = self
-            .draws
-            .chunks_exact(self.n_envs())
-            .map(|row| {
-                let s: f64 = row.iter().map(|&e| num[e]).sum();
-                let c: f64 = row.iter().map(|&e| den[e]).sum();
-                ratio(s, c)
-            })
+        let sums = self.resampled_sums(&[num, den]);
+        let dist: Vec<f64> = (0..self.n_resamples)
+            .map(|r| ratio(sums[(r, 0)], sums[(r, 1)]))
             .filter(|m| !m.is_nan())
             .collect();
         if point.is_nan() {

@@ -206,3 +206,39 @@ fn estimate_scaling_keeps_order() {
     assert_eq!((n.lo, n.point, n.hi), (-0.334, -0.2, -0.067));
     assert!((e.width() - 0.267).abs() < 1e-15);
 }
+
+/// Issue 23: the GEMM of the count matrix equals the loop over draws exactly on the study's
+/// plan for 0/1 outcomes and their paired differences (exact integer sums), and to the last
+/// bits for real values.
+#[test]
+fn gemm_bootstrap_equals_the_loop_on_the_studys_plan() {
+    let plan = BootstrapPlan::study(&study_strata());
+    let mut rng = vtlift_rng::Rng::for_purpose(7, "gemm");
+    let cols: Vec<Vec<f64>> = (0..34)
+        .map(|_| (0..120).map(|_| rng.below(2) as f64).collect())
+        .collect();
+    let refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
+    let all = plan.resampled_means_of(&refs);
+    for (j, c) in cols.iter().enumerate() {
+        assert_eq!(all[j], plan.resampled_means_loop(c), "column {j}");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(&plan.resampled_means(c)),
+            bits(&plan.resampled_means_loop(c))
+        );
+    }
+    let d = paired_diff(&cols[0], &cols[1]);
+    assert_eq!(plan.resampled_means(&d), plan.resampled_means_loop(&d));
+    let real: Vec<f64> = (0..120).map(|_| rng.normal(0.3, 1.7)).collect();
+    for (g, l) in plan
+        .resampled_means(&real)
+        .iter()
+        .zip(plan.resampled_means_loop(&real))
+    {
+        assert!((g - l).abs() <= 1e-14 * l.abs().max(1.0), "{g} vs {l}");
+    }
+    let cis = plan.mean_cis(&refs[..3], 0.95);
+    for (k, ci) in cis.iter().enumerate() {
+        assert_eq!(*ci, plan.mean_ci(refs[k], 0.95));
+    }
+}
