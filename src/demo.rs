@@ -1,7 +1,10 @@
-//! `vtlift demo`: the fixed controllers on a few study test conditions, with outcomes and a
-//! force summary.
+//! `vtlift demo`: the teaching entry point. Script, FFB and reactive+guard on one study
+//! condition, written as one episode-explorer page (camera, per-finger substep forces against
+//! the 8 N budget, height, actions), plus the fixed controllers' outcomes on the first study
+//! conditions of each domain as a table.
 use anyhow::Result;
 use clap::Args;
+use vtlift_eval::explorer::{explorer_html, ExplorerEpisode};
 use vtlift_sim::backend::BackendKind;
 use vtlift_sim::condition::study_test_conditions;
 use vtlift_sim::env::LiftEnv;
@@ -16,7 +19,20 @@ pub struct DemoArgs {
     /// Physics engine: rapier or mujoco.
     #[arg(long, default_value = "rapier")]
     pub backend: String,
+    /// The condition the explorer page shows, as DOMAIN:INDEX (id:4: a 12 N cap, where the
+    /// script squeezes to the cap and force feedback stays under the budget).
+    #[arg(long, default_value = "id:4")]
+    pub explore: String,
+    /// Trained models: adds Model+guard (`model-guard-s0`, needs `wm-vt-s0`) to the page.
+    #[arg(long)]
+    pub models: Option<std::path::PathBuf>,
+    /// Folder of the explorer page (`index.html`).
+    #[arg(long, default_value = "vtlift-demo")]
+    pub out: std::path::PathBuf,
 }
+
+/// The explorer's three controllers: no touch, force feedback, reactive with the guard.
+const EXPLORED: [&str; 3] = ["script", "ffb", "reactive-guard"];
 
 pub fn run(args: DemoArgs) -> Result<()> {
     let kind = BackendKind::parse(&args.backend)
@@ -61,5 +77,46 @@ pub fn run(args: DemoArgs) -> Result<()> {
         }
     }
     println!("J: strict lift and whole-episode peak <= 8 N; L: 10 observations at >= 0.10 m before lowering; V: peak > 8 N.");
+
+    // The teaching page: the three controllers on one condition, in sync.
+    let c = crate::sim_cmd::parse_condition_ref(&args.explore)?;
+    let mut list = EXPLORED.join(",");
+    if args.models.is_some() {
+        list.push_str(",model-guard-s0");
+    }
+    let methods = vtlift_eval::methods::resolve_with(&list, args.models.as_deref())?;
+    vtlift_files::check_output_dir(&args.out)?;
+    let mut env = LiftEnv::new(kind, true)?;
+    let mut runs = Vec::new();
+    for m in &methods {
+        let mut p = m.policy().map_err(anyhow::Error::msg)?;
+        let opts = RunOptions {
+            trajectory: true,
+            ..Default::default()
+        };
+        runs.push((
+            vtlift_eval::table1::label(&m.group),
+            run_episode(&mut env, p.as_mut(), &c, opts)?,
+        ));
+    }
+    let episodes: Vec<ExplorerEpisode<'_>> = runs
+        .iter()
+        .map(|(m, e)| ExplorerEpisode {
+            label: m.clone(),
+            trajectory: e.trajectory.as_ref().expect("trajectory requested"),
+            record: &e.record,
+        })
+        .collect();
+    let labels: Vec<&str> = runs.iter().map(|(l, _)| l.as_str()).collect();
+    let title = format!(
+        "vtlift demo: {} on {} ({})",
+        labels.join(" vs "),
+        c.episode_id,
+        kind.name()
+    );
+    let html = explorer_html(&title, &episodes).map_err(anyhow::Error::msg)?;
+    let path = args.out.join("index.html");
+    vtlift_files::write_atomic(&path, html.as_bytes())?;
+    println!("Open {} in a browser (offline, one file).", path.display());
     Ok(())
 }

@@ -31,7 +31,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// The main job on built-in defaults: the fixed controllers on a few study conditions.
+    /// Teaching demo: Script, FFB and reactive+guard on one condition as an episode-explorer
+    /// page, and the fixed controllers' outcomes on the first study conditions.
     Demo(demo::DemoArgs),
     /// Poke the physics: close on a box, lift it, print the MuJoCo scene.
     Sim(sim_cmd::SimArgs),

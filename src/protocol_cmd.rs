@@ -153,6 +153,9 @@ pub struct EpisodeArgs {
     /// Also write the camera frames as PNGs into this directory.
     #[arg(long)]
     pub frames: Option<PathBuf>,
+    /// Also write the episode as a self-contained explorer page (HTML).
+    #[arg(long)]
+    pub html: Option<PathBuf>,
     /// Directory of trained models (for learned and model-assisted methods).
     #[arg(long)]
     pub models: Option<PathBuf>,
@@ -168,9 +171,9 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
     let m = methods::resolve_with(&a.method, a.models.as_deref())?
         .pop()
         .context("no method given")?;
-    let mut env = LiftEnv::new(backend(&a.backend)?, false)?;
+    let want_traj = a.record.is_some() || a.frames.is_some() || a.html.is_some();
+    let mut env = LiftEnv::new(backend(&a.backend)?, want_traj)?;
     let mut p = m.policy().map_err(anyhow::Error::msg)?;
-    let want_traj = a.record.is_some() || a.frames.is_some();
     let ep = run_episode(
         &mut env,
         p.as_mut(),
@@ -189,6 +192,19 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
         let n =
             vtlift_eval::frames::write_frames(dir, &t.observations).map_err(anyhow::Error::msg)?;
         eprintln!("wrote {n} frames to {}", dir.display());
+    }
+    if let (Some(path), Some(t)) = (&a.html, &ep.trajectory) {
+        let page = vtlift_eval::explorer::explorer_html(
+            &format!("vtlift episode: {} on {}", ep.record.method, c.episode_id),
+            &[vtlift_eval::explorer::ExplorerEpisode {
+                label: ep.record.method.clone(),
+                trajectory: t,
+                record: &ep.record,
+            }],
+        )
+        .map_err(anyhow::Error::msg)?;
+        write_atomic(path, page.as_bytes())?;
+        eprintln!("wrote {}", path.display());
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&ep.record)?);

@@ -4,6 +4,7 @@ pub mod branches;
 pub mod collect;
 pub mod conditions;
 pub mod diff;
+pub mod explorer;
 pub mod forecast;
 pub mod frames;
 pub mod methods;

@@ -81,7 +81,10 @@ fn collect_train_forecast_smoke() {
     assert!(md.contains("not comparable with the study"), "{md}");
     let main = md.split("MAE with 95%").next().unwrap();
     for study in ["0.939/2.567", "0.189/0.448", "0.106/0.444", "0.772/1.690"] {
-        assert!(!main.contains(study), "study number {study} beside a smoke run");
+        assert!(
+            !main.contains(study),
+            "study number {study} beside a smoke run"
+        );
     }
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("forecast.json")).unwrap()).unwrap();
