@@ -10,6 +10,7 @@ mod forecast_cmd;
 mod params_cmd;
 mod progress;
 mod protocol_cmd;
+mod report_cmd;
 mod reproduce;
 mod sim_cmd;
 mod stress_cmd;
@@ -51,6 +52,8 @@ enum Command {
     /// The whole study in one command: collect, train, evaluate 34 policies, forecast,
     /// Tables 1–3 (`--preset smoke|quick|study`).
     Reproduce(reproduce::ReproduceArgs),
+    /// The run as one self-contained HTML page: tables, stage times, episode explorers.
+    Report(report_cmd::ReportArgs),
     /// Parameter counts of every network.
     Params(params_cmd::ParamsArgs),
     /// Executed alternative-action branches: action-effect accuracy (study Figure 2).
@@ -75,6 +78,7 @@ fn main() -> anyhow::Result<()> {
         Command::Train(args) => train_cmd::run(args),
         Command::Forecast(args) => forecast_cmd::run(args),
         Command::Reproduce(args) => reproduce::run(args),
+        Command::Report(args) => report_cmd::run(args),
         Command::Params(args) => params_cmd::run(args),
         Command::Branches(args) => branches_cmd::run(args),
         Command::Bench(args) => bench::run(args),

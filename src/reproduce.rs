@@ -544,8 +544,12 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     for line in &headline {
         println!("{line}");
     }
+    let report = vtlift_eval::explorer::write_run_report(&out, backend, 1)
+        .map_err(anyhow::Error::msg)
+        .context("writing the report")?;
     println!(
-        "Report: {}; tables: {}, {}",
+        "Report: {} (summary {}; tables in {}, {})",
+        report.display(),
         out.join("summary.md").display(),
         eval_dir.display(),
         forecast_dir.display()

@@ -78,6 +78,20 @@ fn smoke_preset_runs_every_stage_and_tables_follow_the_records() {
         !log.contains("finished earlier"),
         "nothing to reuse on a fresh run:\n{log}"
     );
+    // Issue 19: the run's report and one explorer page of all its method groups.
+    let report = std::fs::read_to_string(out.join("report/index.html")).unwrap();
+    assert!(report.contains("<h2>Table 1</h2>") && report.contains("class=\"explorer\""));
+    let pages: Vec<_> = std::fs::read_dir(out.join("report/episodes"))
+        .unwrap()
+        .flatten()
+        .collect();
+    assert_eq!(pages.len(), 1);
+    let page = std::fs::read_to_string(pages[0].path()).unwrap();
+    assert!(
+        !page.contains("re-run differs"),
+        "re-runs reproduce the records"
+    );
+    assert!(page.contains("\"Model+guard\"") && page.contains("\"WM-RL VT\""));
 
     // Flip the joint success of FFB on the ID condition in the records.
     let table_before = std::fs::read_to_string(out.join("eval/table1.md")).unwrap();

@@ -152,3 +152,124 @@ mod tests {
         }
     }
 }
+
+/// Writes `RUN_DIR/report/index.html` for a `vtlift reproduce` (or `vtlift eval`) folder: the
+/// run's `summary.md` (or, for an eval folder, its Table 1 and contrasts) as one page, and
+/// explorer pages `report/episodes/<episode_id>.html` for the `n` conditions on which the
+/// run's methods disagree most in joint success — one policy per method group, re-run with
+/// the camera on from `RUN_DIR/models`. A re-run whose trajectory differs from its stored
+/// record is labelled so on the page. Returns the report's path.
+pub fn write_run_report(
+    run_dir: &std::path::Path,
+    backend: vtlift_sim::backend::BackendKind,
+    n: usize,
+) -> Result<std::path::PathBuf, String> {
+    use std::collections::BTreeMap;
+    let read = |p: std::path::PathBuf| std::fs::read_to_string(&p).ok();
+    let (eval_dir, body) = match read(run_dir.join("summary.md")) {
+        Some(s) => (run_dir.join("eval"), s),
+        None => {
+            let t1 = read(run_dir.join("table1.md")).ok_or_else(|| {
+                format!(
+                    "{}: neither summary.md (a reproduce folder) nor table1.md (an eval folder)",
+                    run_dir.display()
+                )
+            })?;
+            let t3 = read(run_dir.join("contrasts.md")).unwrap_or_default();
+            (
+                run_dir.to_path_buf(),
+                format!("# vtlift eval {}\n\n{t1}\n\n{t3}\n", run_dir.display()),
+            )
+        }
+    };
+    let records = crate::runner::read_episodes(&eval_dir.join("episodes.jsonl"))
+        .map_err(|e| e.to_string())?;
+    // One policy per group, in record order.
+    let mut methods: Vec<String> = Vec::new();
+    let mut groups: Vec<String> = Vec::new();
+    for r in &records {
+        if !groups.contains(&r.group) {
+            groups.push(r.group.clone());
+            methods.push(r.method.clone());
+        }
+    }
+    // Conditions by disagreement (variance of joint success across those methods).
+    let mut by_cond: BTreeMap<String, Vec<&EpisodeRecord>> = BTreeMap::new();
+    for r in records.iter().filter(|r| methods.contains(&r.method)) {
+        by_cond.entry(r.episode_id.clone()).or_default().push(r);
+    }
+    let mut order: Vec<(String, f64, usize)> = by_cond
+        .iter()
+        .map(|(id, rs)| {
+            let j: Vec<f64> = rs
+                .iter()
+                .map(|r| f64::from(u8::from(r.outcome.joint_success)))
+                .collect();
+            let m = j.iter().sum::<f64>() / j.len() as f64;
+            let var = j.iter().map(|x| (x - m).powi(2)).sum::<f64>();
+            let first = records
+                .iter()
+                .position(|r| &r.episode_id == id)
+                .unwrap_or(0);
+            (id.clone(), var, first)
+        })
+        .collect();
+    order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.2.cmp(&b.2)));
+    let models = run_dir.join("models");
+    let resolved = crate::methods::resolve_with(
+        &methods.join(","),
+        models.is_dir().then_some(models.as_path()),
+    )
+    .map_err(|e| e.to_string())?;
+    let out = run_dir.join("report");
+    vtlift_files::check_output_dir(out.join("episodes")).map_err(|e| e.to_string())?;
+    let mut env = vtlift_sim::env::LiftEnv::new(backend, true).map_err(|e| e.to_string())?;
+    let mut links = Vec::new();
+    for (id, _, _) in order.iter().take(n) {
+        let rs = &by_cond[id];
+        let c = rs[0].params.clone();
+        let mut runs = Vec::new();
+        for m in &resolved {
+            let Some(stored) = rs.iter().find(|r| r.method == m.name) else {
+                continue;
+            };
+            let mut p = m.policy()?;
+            let opts = vtlift_sim::episode::RunOptions {
+                trajectory: true,
+                group: Some(m.group.clone()),
+                ..Default::default()
+            };
+            let ep = vtlift_sim::episode::run_episode(&mut env, p.as_mut(), &c, opts)
+                .map_err(|e| e.to_string())?;
+            let mut label = crate::table1::label(&m.group);
+            if ep.record.trajectory_hash != stored.trajectory_hash {
+                label.push_str(" (re-run differs from the stored record)");
+            }
+            runs.push((label, ep));
+        }
+        let eps: Vec<ExplorerEpisode<'_>> = runs
+            .iter()
+            .map(|(l, e)| ExplorerEpisode {
+                label: l.clone(),
+                trajectory: e.trajectory.as_ref().expect("trajectory requested"),
+                record: &e.record,
+            })
+            .collect();
+        let page = explorer_html(&format!("{id}: every method of the run"), &eps)?;
+        let rel = format!("episodes/{id}.html");
+        vtlift_files::write_atomic(out.join(&rel), page.as_bytes()).map_err(|e| e.to_string())?;
+        links.push((
+            rel,
+            format!("{id} ({}, {} policies)", c.geometry, eps.len()),
+        ));
+    }
+    let title = body
+        .lines()
+        .find_map(|l| l.strip_prefix("# "))
+        .unwrap_or("vtlift report")
+        .to_string();
+    let html = crate::report::html::report_html(&title, &body, &links);
+    let path = out.join("index.html");
+    vtlift_files::write_atomic(&path, html.as_bytes()).map_err(|e| e.to_string())?;
+    Ok(path)
+}

@@ -14,6 +14,7 @@
 //! ```
 
 pub mod format;
+pub mod html;
 pub mod plot;
 pub mod table;
 
