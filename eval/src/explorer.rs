@@ -133,26 +133,6 @@ fn html_escape(s: &str) -> String {
 
 const TEMPLATE: &str = include_str!("explorer.html");
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn base64_matches_rfc4648() {
-        for (i, o) in [
-            ("", ""),
-            ("f", "Zg=="),
-            ("fo", "Zm8="),
-            ("foo", "Zm9v"),
-            ("foob", "Zm9vYg=="),
-            ("fooba", "Zm9vYmE="),
-            ("foobar", "Zm9vYmFy"),
-        ] {
-            assert_eq!(base64(i.as_bytes()), o);
-        }
-    }
-}
-
 /// Writes `RUN_DIR/report/index.html` for a `vtlift reproduce` (or `vtlift eval`) folder: the
 /// run's `summary.md` (or, for an eval folder, its Table 1 and contrasts) as one page, and
 /// explorer pages `report/episodes/<episode_id>.html` for the `n` conditions on which the
@@ -272,4 +252,24 @@ pub fn write_run_report(
     let path = out.join("index.html");
     vtlift_files::write_atomic(&path, html.as_bytes()).map_err(|e| e.to_string())?;
     Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_matches_rfc4648() {
+        for (i, o) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(base64(i.as_bytes()), o);
+        }
+    }
 }
