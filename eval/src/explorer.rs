@@ -68,9 +68,32 @@ fn episode_json(e: &ExplorerEpisode<'_>) -> Result<Value, String> {
             f2.push(r(s.tactile[3], 3));
         }
     }
+    // Selector decisions: [t, [[worst peak, 5-step height, feasible], …], chosen, fallback].
+    let decisions: Vec<Value> = t
+        .decisions
+        .iter()
+        .map(|(step, d)| {
+            let cands: Vec<Value> = d["candidates"]
+                .as_array()
+                .map(|v| {
+                    v.iter()
+                        .map(|c| {
+                            json!([
+                                r(c["worst_peak_n"].as_f64().unwrap_or(f64::NAN), 2),
+                                r(c["height_m"].as_f64().unwrap_or(f64::NAN), 4),
+                                c["feasible"].as_bool().unwrap_or(false)
+                            ])
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            json!([step, cands, d["chosen"], d["fallback"]])
+        })
+        .collect();
     let o = &e.record.outcome;
     let c = &t.condition;
     Ok(json!({
+        "decisions": decisions,
         "label": e.label,
         "frames": frames,
         "f1": f1,

@@ -131,6 +131,8 @@ pub struct ModelAssisted {
     guarded: bool,
     wm: LoadedWorldModel,
     base: ReactiveBase,
+    /// The scored candidates of the last active reply ([`Policy::last_decision`]).
+    last: Option<serde_json::Value>,
 }
 
 impl ModelAssisted {
@@ -148,6 +150,7 @@ impl ModelAssisted {
             guarded,
             wm,
             base: ReactiveBase::default(),
+            last: None,
         })
     }
 
@@ -221,6 +224,10 @@ impl Policy for ModelAssisted {
     }
     fn reset(&mut self) {
         self.base = ReactiveBase::default();
+        self.last = None;
+    }
+    fn last_decision(&self) -> Option<serde_json::Value> {
+        self.last.clone()
     }
     fn needs_rgb(&self) -> bool {
         true
@@ -241,7 +248,7 @@ impl Policy for ModelAssisted {
             message: m,
         };
         let (peaks, current, heights) = self.forecast(input, &cands).map_err(err)?;
-        let (choice, _) = select(
+        let (choice, scored) = select(
             &cands,
             base_guarded,
             &peaks,
@@ -249,6 +256,20 @@ impl Policy for ModelAssisted {
             [tac[0], tac[3]],
             &heights,
         );
+        self.last = Some(serde_json::json!({
+            "candidates": scored
+                .iter()
+                .map(|c| serde_json::json!({
+                    "action": c.action,
+                    "worst_peak_n": c.worst_peak_n,
+                    "height_m": c.height_m,
+                    "feasible": c.worst_peak_n <= FORCE_BUDGET_N,
+                }))
+                .collect::<Vec<_>>(),
+            "chosen": choice,
+            "fallback": choice.is_none(),
+            "guard": guard_hit,
+        }));
         Ok(match choice {
             Some(c) => Reply {
                 action: cands[c],

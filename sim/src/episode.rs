@@ -37,6 +37,9 @@ pub struct Trajectory {
     pub substeps: Vec<Vec<SubstepForces>>,
     /// What produced it (absent in recordings of versions before provenance).
     pub provenance: Option<Provenance>,
+    /// `(t, decision)` for every active action whose policy reported one
+    /// ([`Policy::last_decision`]); not part of MCAP recordings.
+    pub decisions: Vec<(usize, serde_json::Value)>,
 }
 
 /// One line of `episodes.jsonl`: identity, outcomes and counters of one execution.
@@ -163,6 +166,7 @@ pub fn run_episode(
     let mut substeps = Vec::with_capacity(if opts.trajectory { HORIZON } else { 0 });
     let mut history = History::new();
     let (mut guards, mut fallbacks) = (0, 0);
+    let mut decisions = Vec::new();
     for t in 0..HORIZON {
         let last = obs.last().expect("at least obs[0]");
         let script = env.script_action(last);
@@ -181,6 +185,11 @@ pub fn run_episode(
                 script_action: &script,
             })?;
             if active {
+                if opts.trajectory {
+                    if let Some(d) = policy.last_decision() {
+                        decisions.push((t, d));
+                    }
+                }
                 check_reply(&name, t, &reply.action)?;
                 action = [0.0; 7];
                 action[2] = reply.action[0];
@@ -242,6 +251,7 @@ pub fn run_episode(
         actions,
         substeps,
         provenance: record.provenance.clone(),
+        decisions,
     });
     Ok(Episode { record, trajectory })
 }

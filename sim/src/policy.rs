@@ -120,6 +120,11 @@ pub trait Policy: Send {
     }
     /// The reply to one query.
     fn act(&mut self, input: &PolicyInput<'_>) -> Result<Reply>;
+    /// What the policy weighed for its last reply, for explorers and teaching (e.g. a
+    /// selector's scored candidates); `None` for policies with nothing to show.
+    fn last_decision(&self) -> Option<serde_json::Value> {
+        None
+    }
 }
 
 /// The script baseline: keeps its own vertical and gripper commands.

@@ -65,6 +65,7 @@ pub(crate) fn fake_trajectory(id: &str, split: &str, base: f64) -> Trajectory {
         actions,
         substeps,
         provenance: None,
+        decisions: Vec::new(),
     }
 }
 

@@ -559,6 +559,7 @@ fn decode(bytes: &[u8], path: &Path, keep_images: bool) -> Result<(Trajectory, R
         actions,
         substeps,
         provenance: header.provenance,
+        decisions: Vec::new(),
     };
     Ok((traj, summary))
 }
