@@ -11,7 +11,7 @@ pub struct DiffArgs {
     /// Condition set (see `vtlift eval --help`).
     #[arg(long, default_value = "study-test")]
     pub conditions: String,
-    /// Output directory (summary.json, rows.csv, episodes_<engine>.jsonl, traces/*.svg).
+    /// Output directory (summary.json, rows.csv, episodes_ENGINE.jsonl, traces/*.svg).
     #[arg(long)]
     pub out: PathBuf,
     /// Worker threads (0: all cores).

@@ -30,7 +30,7 @@ pub struct ActorArgs {
     /// Models directory; the run writes `wm-<mode>-<m>-s<seed>/` in it.
     #[arg(long)]
     pub out: PathBuf,
-    /// For rl: the WM-BC directory (default OUT/wm-bc-<m>-s<seed>).
+    /// For rl: the WM-BC directory (default OUT/wm-bc-M-sSEED).
     #[arg(long)]
     pub bc: Option<PathBuf>,
     /// study: 1,000 BC / 1,500 RL updates at batch 256; quick: 200 / 100 at batch 64; smoke: seconds.

@@ -10,7 +10,7 @@
 //!   gradients, frozen flags, and buffers; save/load with [`ParamStore::save`] /
 //!   [`ParamStore::load`]; `clone()` is an independent copy (a target network).
 //! * Modules ([`nn::Linear`], [`nn::Conv2d`], [`nn::LayerNorm`], [`nn::NormedLinear`],
-//!   [`nn::mlp`], [`nn::dense`]) are plain structs of [`ParamId`]s; `forward` takes the
+//!   [`nn::mlp`](fn@nn::mlp), [`nn::dense`]) are plain structs of [`ParamId`]s; `forward` takes the
 //!   store and a [`Var`].
 //! * [`Graph`]: one forward/backward pass. Ops are methods on [`Var`] (`x.linear(w, b)`,
 //!   `x.mish()`, `a + b`, `x.mse_loss(t)`, …); [`Graph::backward`] returns [`Gradients`],

@@ -16,7 +16,7 @@ pub enum SimError {
     /// The URDF text is not valid URDF/XML.
     #[error("malformed URDF {origin}: {message}")]
     UrdfSyntax {
-        /// File path or "<string>".
+        /// File path or `"<string>"`.
         origin: String,
         /// Parser message.
         message: String,
@@ -24,7 +24,7 @@ pub enum SimError {
     /// The URDF parsed but describes something we cannot simulate.
     #[error("invalid URDF {origin}: {message}")]
     UrdfInvalid {
-        /// File path or "<string>".
+        /// File path or `"<string>"`.
         origin: String,
         /// What is wrong, naming the link or joint.
         message: String,

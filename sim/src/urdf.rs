@@ -24,7 +24,7 @@ pub fn load_urdf_file(path: &Path) -> Result<RobotDescription> {
     load_urdf_str(&text, &path.display().to_string())
 }
 
-/// Parses and validates URDF text; `origin` names it in errors (a path or "<string>").
+/// Parses and validates URDF text; `origin` names it in errors (a path or `"<string>"`).
 pub fn load_urdf_str(text: &str, origin: &str) -> Result<RobotDescription> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| SimError::UrdfSyntax {
         origin: origin.into(),

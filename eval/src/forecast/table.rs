@@ -181,7 +181,7 @@ pub struct EpisodeRow {
 pub struct CsvRow {
     /// Domain name.
     pub domain: String,
-    /// The nine numbers after the domain, in [`CSV_COLUMNS`] order (MAE in N, coverage in %).
+    /// The nine numbers after the domain, in `CSV_COLUMNS` order (MAE in N, coverage in %).
     pub values: [f64; 9],
 }
 

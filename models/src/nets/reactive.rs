@@ -151,7 +151,7 @@ impl ReactiveEncoder {
 
 /// The deployed reactive policy (184,692 parameters): its own encoder, `head`
 /// Linear(128,128)→ELU→Linear(128,128)→ELU→Linear(128,2)→tanh (the Gaussian mean in the
-/// unit action space) and a state-independent `log_std` [2], clamped to [−5, 2]. Buffers
+/// unit action space) and a state-independent `log_std` (2 values), clamped to \[−5, 2\]. Buffers
 /// `action_low/high` hold the training-action range.
 #[derive(Clone, Debug)]
 pub struct ReactiveActor {

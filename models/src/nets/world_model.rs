@@ -21,17 +21,17 @@ use super::{
 pub struct WorldModel {
     /// `encoder.visual`: TD-MPC2 conv + SimNorm, 18,128 parameters.
     pub visual: VisualConv,
-    /// `encoder.touch`: mlp(18, [64], 64), 5,504.
+    /// `encoder.touch`: `mlp(18, [64], 64)`, 5,504.
     pub touch: Mlp,
-    /// `encoder.proprio`: mlp(27, [64], 32), 4,000.
+    /// `encoder.proprio`: `mlp(27, [64], 32)`, 4,000.
     pub proprio: Mlp,
-    /// `encoder.fusion`: mlp(352, [256], 128, SimNorm), 124,032.
+    /// `encoder.fusion`: `mlp(352, [256], 128, SimNorm)`, 124,032.
     pub fusion: Mlp,
-    /// `dynamics`: mlp(135, [384, 384], 128, SimNorm), 251,136.
+    /// `dynamics`: `mlp(135, [384, 384], 128, SimNorm)`, 251,136.
     pub dynamics: Mlp,
-    /// `physical_head`: mlp(128, [128], 13), 18,445.
+    /// `physical_head`: `mlp(128, [128], 13)`, 18,445.
     pub physical_head: Mlp,
-    /// `image_head`: mlp(128, [256], 768), 230,912.
+    /// `image_head`: `mlp(128, [256], 768)`, 230,912.
     pub image_head: Mlp,
     /// Vision-only variant: the normalised tactile input is zero.
     pub vision_only: bool,

@@ -11,7 +11,7 @@
 //!
 //! Each kernel has an AVX-512 form, an AVX2+FMA form (the same tiles in 8-lane halves,
 //! summing in the same order, so both give the same bits) and a portable reference twin
-//! ([`reference`]), chosen by [`simd::level`].
+//! ([`reference`](mod@reference)), chosen by [`simd::level`].
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
