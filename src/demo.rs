@@ -4,7 +4,7 @@
 //! conditions of each domain as a table.
 use anyhow::Result;
 use clap::Args;
-use vtlift_eval::explorer::{explorer_html, ExplorerEpisode};
+use vtlift_eval::explorer::episodes_page;
 use vtlift_sim::backend::BackendKind;
 use vtlift_sim::condition::study_test_conditions;
 use vtlift_sim::env::LiftEnv;
@@ -99,14 +99,6 @@ pub fn run(args: DemoArgs) -> Result<()> {
             run_episode(&mut env, p.as_mut(), &c, opts)?,
         ));
     }
-    let episodes: Vec<ExplorerEpisode<'_>> = runs
-        .iter()
-        .map(|(m, e)| ExplorerEpisode {
-            label: m.clone(),
-            trajectory: e.trajectory.as_ref().expect("trajectory requested"),
-            record: &e.record,
-        })
-        .collect();
     let labels: Vec<&str> = runs.iter().map(|(l, _)| l.as_str()).collect();
     let title = format!(
         "vtlift demo: {} on {} ({})",
@@ -114,7 +106,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
         c.episode_id,
         kind.name()
     );
-    let html = explorer_html(&title, &episodes).map_err(anyhow::Error::msg)?;
+    let html = episodes_page(&title, &runs).map_err(anyhow::Error::msg)?;
     let path = args.out.join("index.html");
     vtlift_files::write_atomic(&path, html.as_bytes())?;
     println!("Open {} in a browser (offline, one file).", path.display());

@@ -156,6 +156,27 @@ fn html_escape(s: &str) -> String {
 
 const TEMPLATE: &str = include_str!("explorer.html");
 
+/// [`explorer_html`] of labelled episodes run with `trajectory: true` (an episode without
+/// its trajectory is an error naming it).
+pub fn episodes_page(
+    title: &str,
+    runs: &[(String, vtlift_sim::episode::Episode)],
+) -> Result<String, String> {
+    let eps = runs
+        .iter()
+        .map(|(label, e)| {
+            Ok(ExplorerEpisode {
+                label: label.clone(),
+                trajectory: e.trajectory.as_ref().ok_or_else(|| {
+                    format!("{label}: the episode was run without its trajectory")
+                })?,
+                record: &e.record,
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    explorer_html(title, &eps)
+}
+
 /// Writes `RUN_DIR/report/index.html` for a `vtlift reproduce` (or `vtlift eval`) folder: the
 /// run's `summary.md` (or, for an eval folder, its Table 1 and contrasts) as one page, and
 /// explorer pages `report/episodes/<episode_id>.html` for the `n` conditions on which the
@@ -250,20 +271,12 @@ pub fn write_run_report(
             }
             runs.push((label, ep));
         }
-        let eps: Vec<ExplorerEpisode<'_>> = runs
-            .iter()
-            .map(|(l, e)| ExplorerEpisode {
-                label: l.clone(),
-                trajectory: e.trajectory.as_ref().expect("trajectory requested"),
-                record: &e.record,
-            })
-            .collect();
-        let page = explorer_html(&format!("{id}: every method of the run"), &eps)?;
+        let page = episodes_page(&format!("{id}: every method of the run"), &runs)?;
         let rel = format!("episodes/{id}.html");
         vtlift_files::write_atomic(out.join(&rel), page.as_bytes()).map_err(|e| e.to_string())?;
         links.push((
             rel,
-            format!("{id} ({}, {} policies)", c.geometry, eps.len()),
+            format!("{id} ({}, {} policies)", c.geometry, runs.len()),
         ));
     }
     let title = body
