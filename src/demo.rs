@@ -37,6 +37,14 @@ const EXPLORED: [&str; 3] = ["script", "ffb", "reactive-guard"];
 pub fn run(args: DemoArgs) -> Result<()> {
     let kind = BackendKind::parse(&args.backend)
         .ok_or_else(|| anyhow::anyhow!("unknown backend `{}`", args.backend))?;
+    // The page's inputs and output are checked before anything runs.
+    let c = crate::sim_cmd::parse_condition_ref(&args.explore)?;
+    let mut list = EXPLORED.join(",");
+    if args.models.is_some() {
+        list.push_str(",model-guard-s0");
+    }
+    let methods = vtlift_eval::methods::resolve_with(&list, args.models.as_deref())?;
+    vtlift_files::check_output_dir(&args.out)?;
     let mut env = LiftEnv::new(kind, false)?;
     let conds: Vec<_> = study_test_conditions()
         .into_iter()
@@ -78,15 +86,8 @@ pub fn run(args: DemoArgs) -> Result<()> {
     }
     println!("J: strict lift and whole-episode peak <= 8 N; L: 10 observations at >= 0.10 m before lowering; V: peak > 8 N.");
 
-    // The teaching page: the three controllers on one condition, in sync.
-    let c = crate::sim_cmd::parse_condition_ref(&args.explore)?;
-    let mut list = EXPLORED.join(",");
-    if args.models.is_some() {
-        list.push_str(",model-guard-s0");
-    }
-    let methods = vtlift_eval::methods::resolve_with(&list, args.models.as_deref())?;
-    vtlift_files::check_output_dir(&args.out)?;
-    let mut env = LiftEnv::new(kind, true)?;
+    // The teaching page: the explored controllers on one condition, in sync.
+    // `run_episode` turns the camera on for episodes that keep their trajectory.
     let mut runs = Vec::new();
     for m in &methods {
         let mut p = m.policy().map_err(anyhow::Error::msg)?;

@@ -171,9 +171,9 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
     let m = methods::resolve_with(&a.method, a.models.as_deref())?
         .pop()
         .context("no method given")?;
-    let want_traj = a.record.is_some() || a.frames.is_some() || a.html.is_some();
-    let mut env = LiftEnv::new(backend(&a.backend)?, want_traj)?;
+    let mut env = LiftEnv::new(backend(&a.backend)?, false)?;
     let mut p = m.policy().map_err(anyhow::Error::msg)?;
+    let want_traj = a.record.is_some() || a.frames.is_some() || a.html.is_some();
     let ep = run_episode(
         &mut env,
         p.as_mut(),

@@ -98,6 +98,9 @@ pub(crate) struct Plan {
 }
 
 const MODALITIES: [&str; 2] = ["v", "vt"];
+/// Stage names of the full study's learners.
+const ACTORS: &str = "imagined actors";
+const REACTIVE: &str = "reactive BC + IQL";
 const SEEDS: [u64; 3] = [0, 1, 2];
 
 /// The headline's four policies: the study's central comparison.
@@ -228,16 +231,21 @@ impl Ctx {
             && unit_files(dir).len() == logged.len()
     }
 
+    /// The logged form of the file `f`: its path relative to `OUT` and its hash.
+    fn hash(&self, f: &Path) -> Result<FileHash> {
+        Ok(FileHash {
+            path: self.rel(f),
+            sha256: vtlift_files::sha256_file(f)?,
+        })
+    }
+
     /// Logs the files of the finished unit directory `dir` of stage `name`.
     fn unit_finished(&mut self, name: &str, dir: &Path) -> Result<()> {
         let prefix = format!("{}/", self.rel(dir));
-        let mut hashes = Vec::new();
-        for f in unit_files(dir) {
-            hashes.push(FileHash {
-                path: self.rel(&f),
-                sha256: vtlift_files::sha256_file(&f)?,
-            });
-        }
+        let hashes = unit_files(dir)
+            .iter()
+            .map(|f| self.hash(f))
+            .collect::<Result<Vec<_>>>()?;
         let log = self.current(name);
         log.outputs.retain(|f| !f.path.starts_with(&prefix));
         log.outputs.extend(hashes);
@@ -294,13 +302,10 @@ impl Ctx {
         self.current(name).complete = false;
         let t0 = Instant::now();
         let (produced, reused) = body(self).with_context(|| format!("stage `{name}`"))?;
-        let mut extra = Vec::new();
-        for f in outputs(&self.out) {
-            extra.push(FileHash {
-                path: self.rel(&f),
-                sha256: vtlift_files::sha256_file(&f)?,
-            });
-        }
+        let extra = outputs(&self.out)
+            .iter()
+            .map(|f| self.hash(f))
+            .collect::<Result<Vec<_>>>()?;
         let wall_s = t0.elapsed().as_secs_f64();
         let log = self.current(name);
         log.outputs
@@ -313,33 +318,27 @@ impl Ctx {
     }
 }
 
-/// The files of a unit directory that identify it: all but the wall-clock timings.
-fn unit_files(dir: &Path) -> Vec<PathBuf> {
+/// The entries directly in `dir` that `keep` accepts, sorted (none if `dir` is unreadable).
+fn entries(dir: &Path, keep: impl Fn(&Path) -> bool) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|rd| {
-            rd.flatten()
-                .map(|e| e.path())
-                .filter(|p| p.is_file())
-                .filter(|p| !p.to_string_lossy().ends_with(".timing.json"))
-                .collect()
-        })
+        .map(|rd| rd.flatten().map(|e| e.path()).filter(|p| keep(p)).collect())
         .unwrap_or_default();
     v.sort();
     v
 }
 
+/// The files of a unit directory that identify it: all but the wall-clock timings.
+fn unit_files(dir: &Path) -> Vec<PathBuf> {
+    entries(dir, |p| {
+        p.is_file() && !p.to_string_lossy().ends_with(".timing.json")
+    })
+}
+
 /// The files directly in `dir` with extension `ext`, sorted.
 fn files_with(dir: &Path, ext: &str) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|rd| {
-            rd.flatten()
-                .map(|e| e.path())
-                .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == ext))
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
+    entries(dir, |p| {
+        p.is_file() && p.extension().is_some_and(|x| x == ext)
+    })
 }
 
 /// The test conditions of a preset: the first `per_domain` of each domain.
@@ -396,7 +395,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         |out| files_with(&out.join("data"), "mcap"),
         |c| {
             let conds = crate::protocol_cmd::collection_conditions(plan.collect_preset)?;
-            let before = count_files(&c.data(), "mcap");
+            let before = files_with(&c.data(), "mcap").len();
             let recs = vtlift_eval::collect::collect(
                 &conds,
                 &c.data(),
@@ -439,8 +438,6 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         },
     )?;
 
-    const ACTORS: &str = "imagined actors";
-    const REACTIVE: &str = "reactive BC + IQL";
     if plan.learners {
         learners(&mut ctx, lp)?;
     }
@@ -457,16 +454,10 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
 
     let eval_dir = out.join("eval");
     let records_of = |out: &Path| {
-        let mut v = Vec::new();
-        let records = out.join("eval").join("records");
-        let mut methods: Vec<PathBuf> = std::fs::read_dir(&records)
-            .map(|rd| rd.flatten().map(|e| e.path()).collect())
-            .unwrap_or_default();
-        methods.sort();
-        for m in methods {
-            v.extend(files_with(&m, "json"));
-        }
-        v
+        entries(&out.join("eval").join("records"), Path::is_dir)
+            .iter()
+            .flat_map(|m| files_with(m, "json"))
+            .collect()
     };
     ctx.stage(&eval_stage, inputs, records_of, |c| {
         let ms = methods::resolve_with(plan.methods, Some(&c.models()))?;
@@ -560,8 +551,6 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
 /// The imagined actors (WM-BC, WM-RL) and the reactive BC + IQL learners of every world model
 /// and seed (the full study's learners).
 fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
-    const ACTORS: &str = "imagined actors";
-    const REACTIVE: &str = "reactive BC + IQL";
     ctx.stage(
         ACTORS,
         &["collect", "world models"],
@@ -644,25 +633,6 @@ fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
     )?;
 
     Ok(())
-}
-
-fn count_files(dir: &Path, ext: &str) -> usize {
-    fn walk(dir: &Path, ext: &str) -> usize {
-        let Ok(rd) = std::fs::read_dir(dir) else {
-            return 0;
-        };
-        rd.flatten()
-            .map(|e| {
-                let p = e.path();
-                if p.is_dir() {
-                    walk(&p, ext)
-                } else {
-                    usize::from(p.extension().is_some_and(|x| x == ext))
-                }
-            })
-            .sum()
-    }
-    walk(dir, ext)
 }
 
 /// The warning a preset too small to mean anything prints first.

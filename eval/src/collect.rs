@@ -5,6 +5,7 @@
 //! files and skips the complete ones, so a killed run never leaves a half-written file that
 //! is taken as complete. `OUT/collection.jsonl` lists every episode's record at the end.
 use crate::report::write_atomic;
+use crate::runner::StaleSet;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -41,13 +42,12 @@ pub fn collect(
     replace: bool,
 ) -> Result<Vec<EpisodeRecord>, String> {
     vtlift_files::check_output_dir(out).map_err(|e| e.to_string())?;
-    let physics = LiftEnv::new(backend, true)
+    let physics = vtlift_sim::Sim::new(backend)
         .map_err(|e| e.to_string())?
-        .sim()
         .physics_sha256();
     // A recording is reused only when it is complete and was produced by what this run would
     // run now (same controller, condition, backend, physics and behaviour version).
-    let mut stale = std::collections::BTreeMap::<&str, usize>::new();
+    let mut stale = StaleSet::default();
     let todo: Vec<usize> = (0..conditions.len())
         .filter(|&i| {
             let c = &conditions[i];
@@ -65,27 +65,17 @@ pub fn collect(
                 // Not a result anyone can use: re-record it without asking.
                 Err(_) => return true,
                 Ok(s) if s.episode_id() != c.episode_id => "another episode id",
-                Ok(s) => match &s.provenance {
-                    None => "no provenance (older version)",
-                    Some(have) => match want.mismatch(have) {
-                        None => return false,
-                        Some(why) => why,
-                    },
+                Ok(s) => match want.mismatch_stored(s.provenance.as_ref()) {
+                    None => return false,
+                    Some(why) => why,
                 },
             };
-            *stale.entry(why).or_default() += 1;
+            stale.add(&p, why);
             true
         })
         .collect();
-    if !stale.is_empty() && !replace {
-        let why: Vec<String> = stale.iter().map(|(w, n)| format!("{n}: {w}")).collect();
-        return Err(format!(
-            "{} holds {} recording(s) that this run would not reproduce ({}); nothing was \
-             recorded. Pass --replace to re-record them, or use another --out",
-            out.display(),
-            stale.values().sum::<usize>(),
-            why.join("; ")
-        ));
+    if let (false, Some(e)) = (replace, stale.error(out)) {
+        return Err(e.to_string());
     }
     if progress {
         let reused = conditions.len() - todo.len();
@@ -93,7 +83,7 @@ pub fn collect(
             "collect: {reused} recordings reused, {} to record",
             todo.len()
         );
-        for (why, n) in &stale {
+        for (why, n) in stale.reasons() {
             eprintln!("  {n} re-recorded: {why}");
         }
     }

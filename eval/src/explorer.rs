@@ -144,14 +144,8 @@ pub fn explorer_html(title: &str, episodes: &[ExplorerEpisode<'_>]) -> Result<St
         .map_err(|e| e.to_string())?
         .replace("</", "<\\/");
     Ok(TEMPLATE
-        .replace("{{TITLE}}", &html_escape(title))
+        .replace("{{TITLE}}", &crate::report::html::escape(title))
         .replace("{{DATA}}", &data))
-}
-
-fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }
 
 const TEMPLATE: &str = include_str!("explorer.html");

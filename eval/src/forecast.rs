@@ -316,7 +316,7 @@ pub fn run_forecast(
     cfg: &ForecastConfig,
     progress: bool,
 ) -> Result<ForecastReport> {
-    vtlift_files::check_output_dir(out_dir).map_err(|e| ForecastError::Collect(e.to_string()))?;
+    vtlift_files::check_output_dir(out_dir)?;
     let models = load_models(models_dir)?;
     let conditions = cfg.test_conditions();
     let paths = ensure_test_recordings(&conditions, test_dir, cfg.threads, progress)?;

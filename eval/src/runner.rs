@@ -76,6 +76,43 @@ fn stale_message(dir: &Path, total: usize, reasons: &[(String, usize)], example:
     )
 }
 
+/// The stored results a run would not reproduce: how many per reason, and one of them.
+#[derive(Debug, Default)]
+pub(crate) struct StaleSet {
+    reasons: BTreeMap<String, usize>,
+    example: Option<PathBuf>,
+}
+
+impl StaleSet {
+    pub(crate) fn add(&mut self, path: &Path, why: &str) {
+        *self.reasons.entry(why.to_string()).or_default() += 1;
+        self.example.get_or_insert_with(|| path.to_path_buf());
+    }
+
+    pub(crate) fn total(&self) -> usize {
+        self.reasons.values().sum()
+    }
+
+    pub(crate) fn reasons(&self) -> &BTreeMap<String, usize> {
+        &self.reasons
+    }
+
+    /// The [`RunError::Stale`] of this set in `dir` (reasons most common first); `None` when
+    /// nothing is stale.
+    pub(crate) fn error(&self, dir: &Path) -> Option<RunError> {
+        let example = self.example.clone()?;
+        let mut reasons: Vec<(String, usize)> =
+            self.reasons.iter().map(|(w, n)| (w.clone(), *n)).collect();
+        reasons.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        Some(RunError::Stale {
+            dir: dir.to_path_buf(),
+            total: self.total(),
+            reasons,
+            example,
+        })
+    }
+}
+
 /// How to run.
 #[derive(Clone, Debug)]
 pub struct RunConfig {
@@ -169,12 +206,9 @@ fn stored<R: StoredRecord>(path: &Path, want: &Provenance, method: &str) -> Resu
     if e.method != method {
         return Err("another method".into());
     }
-    match &e.provenance {
-        None => Err("no provenance (written by an older version)".into()),
-        Some(have) => match want.mismatch(have) {
-            None => Ok(r),
-            Some(why) => Err(why.into()),
-        },
+    match want.mismatch_stored(e.provenance.as_ref()) {
+        None => Ok(r),
+        Some(why) => Err(why.into()),
     }
 }
 
@@ -222,14 +256,13 @@ where
             .into());
         }
     }
-    let physics = LiftEnv::new(cfg.backend, false)
+    let physics = vtlift_sim::Sim::new(cfg.backend)
         .map_err(|e| RunError::Sim(e.to_string()))?
-        .sim()
         .physics_sha256();
     let mut jobs = Vec::new();
     let mut done: Vec<Option<R>> = Vec::new();
     let mut reuse = Reuse::default();
-    let mut stale: Vec<(PathBuf, String)> = Vec::new();
+    let mut stale = StaleSet::default();
     for (mi, m) in methods.iter().enumerate() {
         for (ci, c) in conditions.iter().enumerate() {
             let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
@@ -238,7 +271,7 @@ where
                 match stored::<R>(&path, &want, &m.name) {
                     Ok(r) => Some(r),
                     Err(why) => {
-                        stale.push((path, why));
+                        stale.add(&path, &why);
                         None
                     }
                 }
@@ -253,23 +286,11 @@ where
             done.push(existing);
         }
     }
-    let mut reasons = BTreeMap::<String, usize>::new();
-    for (_, why) in &stale {
-        *reasons.entry(why.clone()).or_default() += 1;
+    if let (false, Some(e)) = (cfg.replace, stale.error(&cfg.out_dir)) {
+        return Err(e.into());
     }
-    if !stale.is_empty() && !cfg.replace {
-        let mut reasons: Vec<(String, usize)> = reasons.into_iter().collect();
-        reasons.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
-        return Err(RunError::Stale {
-            dir: cfg.out_dir.clone(),
-            total: stale.len(),
-            reasons,
-            example: stale[0].0.clone(),
-        }
-        .into());
-    }
-    reuse.new = jobs.len() - stale.len();
-    reuse.replaced = reasons;
+    reuse.new = jobs.len() - stale.total();
+    reuse.replaced = stale.reasons().clone();
     if cfg.progress {
         eprintln!("{label}: {reuse}");
     }

@@ -548,7 +548,10 @@ pub fn headline(
         let (Some(ja), Some(jb)) = (id_j(a), id_j(b)) else {
             continue;
         };
-        let Some(Some(d)) = contrast(groups, a, b, resamples, seed).map(|c| c.id) else {
+        let Some(c) = contrast(groups, a, b, resamples, seed) else {
+            continue;
+        };
+        let (Some(d), n) = (c.id, c.n.0) else {
             continue;
         };
         let d = d.scaled(100.0);
@@ -562,11 +565,6 @@ pub fn headline(
                 )
             })
             .unwrap_or_default();
-        let n = groups[a]
-            .by_condition
-            .keys()
-            .filter(|k| k.0 == Domain::Id)
-            .count();
         lines.push(format!(
             "{} {ja:.1} % vs {} {jb:.1} % joint success in distribution ({:+.1} pp [{:+.1}, {:+.1}], {n} conditions){study}",
             label(a),

@@ -90,7 +90,7 @@ fn identical_trainings_give_identical_bits() {
 fn every_level_is_deterministic_and_thread_count_independent() {
     let mut runs = Vec::new();
     for level in Level::ALL {
-        if !simd::skip_unless(level, &format!("determinism at {level:?}")) {
+        if !simd::runs_here(level, &format!("determinism at {level:?}")) {
             continue;
         }
         let pool = rayon::ThreadPoolBuilder::new()

@@ -140,6 +140,15 @@ impl Provenance {
         }
     }
 
+    /// [`Provenance::mismatch`] of a stored result whose provenance may be absent (written
+    /// by a version before provenance, never reused).
+    pub fn mismatch_stored(&self, stored: Option<&Provenance>) -> Option<&'static str> {
+        match stored {
+            None => Some("no provenance (written by an older version)"),
+            Some(p) => self.mismatch(p),
+        }
+    }
+
     /// Why a stored result with provenance `stored` is not what this run would produce, in a
     /// few words (`None` when the keys match).
     pub fn mismatch(&self, stored: &Provenance) -> Option<&'static str> {

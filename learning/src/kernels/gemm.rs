@@ -243,7 +243,7 @@ mod tests {
     #[test]
     fn all_transpose_combinations_match_naive_at_every_level() {
         for level in Level::ALL {
-            if simd::skip_unless(level, &format!("gemm at {level:?}")) {
+            if simd::runs_here(level, &format!("gemm at {level:?}")) {
                 for (m, n, k) in [(5, 7, 3), (33, 70, 41), (1, 1, 1), (9, 300, 20)] {
                     simd::with_level(level, || check_shapes(m, n, k));
                 }

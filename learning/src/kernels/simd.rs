@@ -167,8 +167,9 @@ pub fn supported_levels() -> Vec<Level> {
     Level::ALL.into_iter().filter(|l| l.supported()).collect()
 }
 
-/// For tests of one level: true when this CPU has it, else prints why the test is skipped.
-pub fn skip_unless(level: Level, test: &str) -> bool {
+/// For tests of one level: true when this CPU has it (the test runs), else prints why the
+/// test is skipped and returns false.
+pub fn runs_here(level: Level, test: &str) -> bool {
     if level.supported() {
         return true;
     }

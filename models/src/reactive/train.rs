@@ -74,8 +74,8 @@ fn start_dir(dir: &Path) -> Result<()> {
 }
 
 fn save(ps: &ParamStore, dir: &Path, file: &str, method: &str, role: &str) -> Result<()> {
-    // One metadata key: safetensors keeps metadata in a hash map, so more keys would make
-    // the header order (and the file bytes) vary between runs.
+    // One metadata key holding a JSON object (`ParamStore::save` writes metadata sorted,
+    // so the bytes are deterministic whatever the number of keys).
     let meta = BTreeMap::from([(
         "vtlift".to_string(),
         json!({"format": FORMAT, "method": method, "role": role}).to_string(),

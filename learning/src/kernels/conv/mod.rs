@@ -325,7 +325,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn transpose16_transposes() {
-        if !simd::skip_unless(Level::Avx512, "transpose16_transposes") {
+        if !simd::runs_here(Level::Avx512, "transpose16_transposes") {
             return;
         }
         // SAFETY: AVX-512F is available (checked above).
@@ -335,7 +335,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx2_lane_sum_reduces_like_avx512() {
-        if !simd::skip_unless(Level::Avx512, "avx2_lane_sum_reduces_like_avx512") {
+        if !simd::runs_here(Level::Avx512, "avx2_lane_sum_reduces_like_avx512") {
             return;
         }
         // SAFETY: AVX-512F is available (checked above).
@@ -472,7 +472,7 @@ mod tests {
     #[test]
     fn every_level_matches_naive_for_many_shapes() {
         for level in Level::ALL {
-            if simd::skip_unless(level, &format!("conv kernels at {level:?}")) {
+            if simd::runs_here(level, &format!("conv kernels at {level:?}")) {
                 simd::with_level(level, || {
                     assert_eq!(simd::level(), level);
                     check_all_kernels_against_naive();
@@ -516,7 +516,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx2_and_avx512_kernels_give_the_same_bits() {
-        if !simd::skip_unless(Level::Avx512, "avx2_and_avx512_kernels_give_the_same_bits") {
+        if !simd::runs_here(Level::Avx512, "avx2_and_avx512_kernels_give_the_same_bits") {
             return;
         }
         // kw ≤ 7: the AVX-512 weight gradient falls back to the portable one beyond.
