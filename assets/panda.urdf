@@ -1,8 +1,9 @@
 <?xml version="1.0"?>
 <!--
   Franka Emika Panda with the robosuite 1.5.1 Panda gripper, as simulated by robosuite's Lift task
-  (MuJoCo 3.3.7). Written for vtlift from published kinematic and inertial facts; every collision and
-  visual shape is a primitive (box, cylinder), no meshes.
+  (MuJoCo 3.3.7). Written for vtlift from published kinematic and inertial facts. Visual shapes are
+  primitives (box, cylinder). Collision: the gripper housing and the fingers carry robosuite's own
+  collision meshes as their convex hulls (assets/meshes/, see NOTICE.md there), the pads are boxes.
 
   Units: metres, kilograms, radians, N, N*m, s. Frames: each link frame is its joint frame (URDF);
   revolute axes are local z as in robosuite; the fingers slide along their local y.
@@ -131,7 +132,8 @@
     <!-- principal axes rotated +90 deg about x (robosuite iquat 0.707107 0.707107 0 0) -->
     <inertial><origin xyz="0 0 0.17" rpy="1.5707963267948966 0 0"/><mass value="0.3"/><inertia ixx="0.09" iyy="0.07" izz="0.05" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><origin xyz="0 0 0.028"/><geometry><box size="0.2 0.05 0.056"/></geometry><material name="white"/></visual>
-    <collision><origin xyz="0 0 0.028"/><geometry><box size="0.2 0.05 0.056"/></geometry></collision>
+    <!-- robosuite hand_collision: hand.stl's hull (102 vertices) turned +90 deg about z. -->
+    <collision name="hand_hull"><origin xyz="0 0 0" rpy="0 0 1.5707963267948966"/><geometry><mesh filename="meshes/hand_hull.obj"/></geometry></collision>
   </link>
 
   <!-- The grip site (robosuite gripper0_right_grip_site): 0.097 m along the gripper z. Massless. -->
@@ -149,12 +151,11 @@
   </joint>
   <link name="panda_leftfinger">
     <inertial><origin xyz="0 0 0.05"/><mass value="0.1"/><inertia ixx="0.01" iyy="0.01" izz="0.005" ixy="0" ixz="0" iyz="0"/></inertial>
-    <!-- finger body: the robosuite finger hull's bounding box, but with its inner face 3 mm behind
-         the pad face (robosuite's hull sits 0.4 mm behind and takes ~11% of the squeeze through one
-         contact). Here the box touches the pads only: the same per-finger force sums with half the
-         contact points. -->
-    <visual><origin xyz="0 0.01445 0.027"/><geometry><box size="0.021 0.0239 0.0538"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 0.01445 0.027"/><geometry><box size="0.021 0.0239 0.0538"/></geometry></collision>
+    <!-- robosuite finger1_collision: finger.stl's hull (18 vertices); its inner face lies 0.4 mm
+         behind the pad face and carries ~11% of a 20 N squeeze in MuJoCo. The visual is its
+         bounding box. -->
+    <visual><origin xyz="0 0.01314 0.027"/><geometry><box size="0.021 0.0265 0.0537"/></geometry><material name="grey"/></visual>
+    <collision name="finger_hull"><origin xyz="0 0 0"/><geometry><mesh filename="meshes/finger_hull.obj"/></geometry></collision>
   </link>
   <joint name="leftfinger_tip_joint" type="fixed">
     <parent link="panda_leftfinger"/><child link="panda_leftfinger_tip"/>
@@ -174,8 +175,9 @@
   </joint>
   <link name="panda_rightfinger">
     <inertial><origin xyz="0 0 0.05"/><mass value="0.1"/><inertia ixx="0.01" iyy="0.01" izz="0.005" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 -0.01445 0.027"/><geometry><box size="0.021 0.0239 0.0538"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 -0.01445 0.027"/><geometry><box size="0.021 0.0239 0.0538"/></geometry></collision>
+    <!-- robosuite finger2_collision: the same hull turned 180 deg about z. -->
+    <visual><origin xyz="0 -0.01314 0.027"/><geometry><box size="0.021 0.0265 0.0537"/></geometry><material name="grey"/></visual>
+    <collision name="finger_hull"><origin xyz="0 0 0" rpy="0 0 3.141592653589793"/><geometry><mesh filename="meshes/finger_hull.obj"/></geometry></collision>
   </link>
   <joint name="rightfinger_tip_joint" type="fixed">
     <parent link="panda_rightfinger"/><child link="panda_rightfinger_tip"/>

@@ -25,7 +25,7 @@ fn main() -> anyhow::Result<()> {
         .iter()
         .flat_map(|(s, n)| all.iter().filter(move |c| c.split == *s).take(*n).cloned())
         .collect();
-    vtlift_eval::collect::collect(&conds, &data, BackendKind::Rapier, 2, false, true)
+    vtlift_eval::collect::collect(&conds, &data, BackendKind::Rapier, 2, false, true, None)
         .map_err(anyhow::Error::msg)?;
     let ds = Dataset::load_dir(&data, &LoadOptions::default())?;
     println!("recorded {} episodes", ds.len());

@@ -1,6 +1,55 @@
 //! Value parsers shared by the subcommands' arguments: bounds that fail at parse time, before
 //! any work starts.
 
+use std::path::PathBuf;
+use vtlift_sim::backend::{BackendKind, Engine};
+
+/// A physics engine, as `--backend` names it.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EngineName {
+    /// rapier3d (pure Rust, default).
+    Rapier,
+    /// MuJoCo 3.3.7 (needs a build with `--features mujoco`).
+    Mujoco,
+}
+
+impl From<EngineName> for BackendKind {
+    fn from(e: EngineName) -> Self {
+        match e {
+            EngineName::Rapier => BackendKind::Rapier,
+            EngineName::Mujoco => BackendKind::Mujoco,
+        }
+    }
+}
+
+/// `--backend` and `--rapier-params`: the engine and its settings.
+#[derive(clap::Args, Clone, Debug)]
+pub struct EngineArgs {
+    /// Physics engine.
+    #[arg(long, value_enum, default_value_t = EngineName::Rapier)]
+    pub backend: EngineName,
+    /// rapier settings as JSON: any subset of the fields of `RapierParams` (see
+    /// `sim/CALIBRATION.md`), the rest at their defaults. Checked before anything runs.
+    #[arg(long, value_name = "FILE")]
+    pub rapier_params: Option<PathBuf>,
+}
+
+impl EngineArgs {
+    /// The engine, its settings file read and checked.
+    pub fn engine(&self) -> anyhow::Result<Engine> {
+        let mut e = Engine::from(BackendKind::from(self.backend));
+        if let Some(path) = &self.rapier_params {
+            if e.kind != BackendKind::Rapier {
+                anyhow::bail!(
+                    "--rapier-params sets rapier's physics; it does nothing with --backend mujoco"
+                );
+            }
+            e.rapier = vtlift_sim::backend::rapier::RapierParams::from_file(path)?;
+        }
+        Ok(e)
+    }
+}
+
 /// Most worker threads a command accepts (far above any machine's cores; a typo such as
 /// `--threads 100000` must not start a runaway pool).
 pub const MAX_THREADS: usize = 1024;
@@ -55,6 +104,25 @@ pub fn lift_height(s: &str) -> Result<f64, String> {
     bounded_f64(s, 0.001, 0.25, "the lift height (m)")
 }
 
+/// `--shard I/N`: `0 <= I < N`; `slurm` reads the array task (`SLURM_ARRAY_TASK_ID` of
+/// `SLURM_ARRAY_TASK_COUNT`, with `SLURM_ARRAY_TASK_MIN` as the first index).
+pub fn shard(s: &str) -> Result<vtlift_eval::runner::Shard, String> {
+    if s != "slurm" {
+        return vtlift_eval::runner::Shard::parse(s);
+    }
+    let var = |name: &str| -> Result<usize, String> {
+        std::env::var(name)
+            .map_err(|_| {
+                format!("--shard slurm: {name} is not set (not inside a Slurm array task)")
+            })?
+            .parse()
+            .map_err(|_| format!("--shard slurm: {name} is not a whole number"))
+    };
+    let min = var("SLURM_ARRAY_TASK_MIN").unwrap_or(0);
+    let id = var("SLURM_ARRAY_TASK_ID")?;
+    vtlift_eval::runner::Shard::new(id.saturating_sub(min), var("SLURM_ARRAY_TASK_COUNT")?)
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -74,5 +142,23 @@ mod tests {
         assert!(super::gripper_rate("NaN").is_err());
         assert_eq!(super::gripper_rate("-0.5"), Ok(-0.5));
         assert!(super::lift_height("5").unwrap_err().contains("0.25"));
+    }
+
+    #[test]
+    fn shards_parse_and_partition_every_unit_once() {
+        use super::shard;
+        assert!(shard("0/0").is_err() && shard("3/3").is_err() && shard("1").is_err());
+        for n in 1..7 {
+            for units in 0..20 {
+                let mut owners = vec![0; units];
+                for i in 0..n {
+                    let s = shard(&format!("{i}/{n}")).unwrap();
+                    for (k, o) in owners.iter_mut().enumerate() {
+                        *o += s.owns(k) as usize;
+                    }
+                }
+                assert!(owners.iter().all(|&o| o == 1), "{n} shards, {units} units");
+            }
+        }
     }
 }

@@ -1,4 +1,5 @@
-//! `vtlift diff`: the same episodes on rapier and MuJoCo, compared (needs `--features mujoco`).
+//! `vtlift diff` and `vtlift calibrate`: rapier against MuJoCo on the same episodes (both
+//! need `--features mujoco`).
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -20,28 +21,102 @@ pub struct DiffArgs {
     /// Force-trace figures per method (first conditions of the set).
     #[arg(long, default_value_t = 3)]
     pub traces: usize,
+    /// rapier settings as JSON (see `vtlift eval --help`); MuJoCo runs robosuite's scene.
+    #[arg(long, value_name = "FILE")]
+    pub rapier_params: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
 }
 
-pub fn run(a: DiffArgs) -> Result<()> {
+fn needs_mujoco(command: &str) -> Result<()> {
     if !cfg!(feature = "mujoco") {
         anyhow::bail!(
-            "`vtlift diff` compares against MuJoCo: rebuild with `--features mujoco` after `eval \"$(bash scripts/get_mujoco.sh)\"`"
+            "`vtlift {command}` compares against MuJoCo: rebuild with `--features mujoco` after `eval \"$(bash scripts/get_mujoco.sh)\"`"
         );
     }
+    Ok(())
+}
+
+pub fn run(a: DiffArgs) -> Result<()> {
+    needs_mujoco("diff")?;
+    let rapier = match &a.rapier_params {
+        Some(p) => vtlift_sim::backend::rapier::RapierParams::from_file(p)?,
+        None => Default::default(),
+    };
     vtlift_files::check_output_dir(&a.out)?;
     let ms = vtlift_eval::methods::resolve(&a.methods)?;
     let conds = vtlift_eval::conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
     let t0 = std::time::Instant::now();
-    let s = vtlift_eval::diff::run_diff(&ms, &conds, &a.out, a.threads, a.traces, !a.quiet)
-        .map_err(anyhow::Error::msg)?;
+    let s =
+        vtlift_eval::diff::run_diff(&rapier, &ms, &conds, &a.out, a.threads, a.traces, !a.quiet)
+            .map_err(anyhow::Error::msg)?;
     eprintln!(
         "{} pairs in {:.1} s",
         s.episodes,
         t0.elapsed().as_secs_f64()
     );
     println!("{}", serde_json::to_string_pretty(&s)?);
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// Condition set to calibrate on (see `vtlift eval --help`): the collection conditions or
+    /// fresh `sample:` sets. The study's test conditions are refused: they are held out.
+    #[arg(long, default_value = "study-collection")]
+    pub conditions: String,
+    /// Comma-separated fixed controllers to run on every condition.
+    #[arg(long, default_value = "script,ffb")]
+    pub methods: String,
+    /// The sweep, JSON: {"base": {...}, "vary": {"FIELD": [values], ...}} over the fields of
+    /// the rapier settings (see `sim/calibration/grid.json`).
+    #[arg(long, value_name = "FILE")]
+    pub grid: PathBuf,
+    /// Output directory (calibration.md/csv/json, best.json).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
+    pub threads: usize,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn calibrate(a: CalibrateArgs) -> Result<()> {
+    needs_mujoco("calibrate")?;
+    if a.conditions.starts_with("study-test") {
+        anyhow::bail!(
+            "`--conditions {}`: the study's test conditions are held out; calibrate on study-collection or sample:DOMAIN:SEED:COUNT",
+            a.conditions
+        );
+    }
+    let text = std::fs::read_to_string(&a.grid)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.grid.display()))?;
+    let rows = vtlift_eval::calibrate::Grid::expand(&text, &a.grid.display().to_string())
+        .map_err(anyhow::Error::msg)?;
+    let ms = vtlift_eval::methods::resolve(&a.methods)?;
+    let conds = vtlift_eval::conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
+    vtlift_files::check_output_dir(&a.out)?;
+    let command = format!(
+        "vtlift calibrate --conditions {} --methods {} --grid {} --out {}",
+        a.conditions,
+        a.methods,
+        a.grid.display(),
+        a.out.display()
+    );
+    let t0 = std::time::Instant::now();
+    let cal =
+        vtlift_eval::calibrate::calibrate(rows, &ms, &conds, &a.out, a.threads, !a.quiet, &command)
+            .map_err(anyhow::Error::msg)?;
+    print!("{}", vtlift_eval::calibrate::table_md(&cal, &command));
+    eprintln!(
+        "{} settings × {} pairs in {:.1} s; best settings in {}",
+        cal.rows.len(),
+        cal.pairs,
+        t0.elapsed().as_secs_f64(),
+        a.out.join("best.json").display()
+    );
     Ok(())
 }

@@ -8,6 +8,7 @@ mod demo;
 mod diff_cmd;
 mod forecast_cmd;
 mod params_cmd;
+mod plan_cmd;
 mod progress;
 mod protocol_cmd;
 mod report_cmd;
@@ -45,6 +46,12 @@ enum Command {
     Collect(protocol_cmd::CollectArgs),
     /// The same episodes on rapier and MuJoCo, compared (needs `--features mujoco`).
     Diff(diff_cmd::DiffArgs),
+    /// Sweep rapier's settings against MuJoCo on calibration conditions; writes the table
+    /// `sim/CALIBRATION.md` quotes (needs `--features mujoco`)
+    Calibrate(diff_cmd::CalibrateArgs),
+    /// The study as cluster jobs: one Slurm job array per stage, chained, a merging job and a
+    /// `submit.sh` (`--engine slurm`)
+    Plan(plan_cmd::PlanArgs),
     /// Train the study's learners (world models, reactive BC + IQL, imagined actors).
     Train(train_cmd::TrainArgs),
     /// Table 2: world-model forecasts vs persistence and shuffled touch, conformal coverage.
@@ -75,6 +82,8 @@ fn main() -> anyhow::Result<()> {
         Command::Episode(args) => protocol_cmd::episode(args),
         Command::Collect(args) => protocol_cmd::collect_cmd(args),
         Command::Diff(args) => diff_cmd::run(args),
+        Command::Calibrate(args) => diff_cmd::calibrate(args),
+        Command::Plan(args) => plan_cmd::run(args),
         Command::Train(args) => train_cmd::run(args),
         Command::Forecast(args) => forecast_cmd::run(args),
         Command::Reproduce(args) => reproduce::run(args),

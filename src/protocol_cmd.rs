@@ -3,14 +3,9 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use std::path::PathBuf;
 use vtlift_eval::{collect, conditions, methods, report::write_atomic, runner, table1};
-use vtlift_sim::backend::BackendKind;
 use vtlift_sim::condition::Domain;
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, RunOptions};
-
-fn backend(name: &str) -> Result<BackendKind> {
-    BackendKind::parse(name).with_context(|| format!("unknown backend `{name}` (rapier or mujoco)"))
-}
 
 #[derive(Args)]
 pub struct EvalArgs {
@@ -20,9 +15,8 @@ pub struct EvalArgs {
     /// Condition set: study-test, study-test:DOMAIN, study-branch, sample:DOMAIN:SEED:COUNT or a CSV.
     #[arg(long, default_value = "study-test")]
     pub conditions: String,
-    /// Physics engine: rapier or mujoco.
-    #[arg(long, default_value = "rapier")]
-    pub backend: String,
+    #[command(flatten)]
+    pub engine: crate::args::EngineArgs,
     /// Output directory (episodes.jsonl, per-episode records, tables).
     #[arg(long)]
     pub out: PathBuf,
@@ -39,13 +33,17 @@ pub struct EvalArgs {
     /// checkpoint, condition, physics or code version) instead of stopping.
     #[arg(long)]
     pub replace: bool,
+    /// Run only shard I of N of the method × condition executions and write their records,
+    /// not `episodes.jsonl` or tables (see `vtlift plan`); rerun without it to merge.
+    #[arg(long, value_name = "I/N", value_parser = crate::args::shard)]
+    pub shard: Option<vtlift_eval::runner::Shard>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
-    let kind = backend(&a.backend)?;
+    let engine = a.engine.engine()?;
     let conds = conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
     let ms = methods::resolve_with(&a.methods, a.models.as_deref())?;
     vtlift_files::check_output_dir(&a.out)?;
@@ -53,7 +51,8 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         threads: a.threads,
         progress: !a.quiet,
         replace: a.replace,
-        ..runner::RunConfig::new(kind, a.out.clone())
+        shard: a.shard,
+        ..runner::RunConfig::new(engine.clone(), a.out.clone())
     };
     let t0 = std::time::Instant::now();
     let records = runner::run_protocol(&ms, &conds, &cfg)?;
@@ -62,9 +61,13 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         records.len(),
         t0.elapsed().as_secs_f64()
     );
+    if let Some(s) = a.shard {
+        eprintln!("shard {s}: records written; run without --shard to merge and tabulate");
+        return Ok(());
+    }
     // The study's numbers go beside ours only on its own test conditions.
     let comparable = a.conditions == "study-test";
-    write_tables(&records, &a.out, kind.name(), a.resamples, comparable)
+    write_tables(&records, &a.out, engine.name(), a.resamples, comparable)
 }
 
 /// Table 1 and the contrasts from records: printed, and written as md/csv/tex into `out`.
@@ -141,9 +144,8 @@ pub struct EpisodeArgs {
     /// Index within the domain (0–29).
     #[arg(long, default_value_t = 0)]
     pub index: usize,
-    /// Physics engine.
-    #[arg(long, default_value = "rapier")]
-    pub backend: String,
+    #[command(flatten)]
+    pub engine: crate::args::EngineArgs,
     /// Print the record as JSON (default: a short summary).
     #[arg(long)]
     pub json: bool,
@@ -171,7 +173,7 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
     let m = methods::resolve_with(&a.method, a.models.as_deref())?
         .pop()
         .context("no method given")?;
-    let mut env = LiftEnv::new(backend(&a.backend)?, false)?;
+    let mut env = LiftEnv::new(a.engine.engine()?, false)?;
     let mut p = m.policy().map_err(anyhow::Error::msg)?;
     let want_traj = a.record.is_some() || a.frames.is_some() || a.html.is_some();
     let ep = run_episode(
@@ -226,15 +228,18 @@ pub struct CollectArgs {
     /// smoke: 8 episodes (4 train, 2 val, 2 calibration); study: the 336 collection episodes.
     #[arg(long, default_value = "smoke")]
     pub preset: String,
-    /// Physics engine.
-    #[arg(long, default_value = "rapier")]
-    pub backend: String,
+    #[command(flatten)]
+    pub engine: crate::args::EngineArgs,
     /// Worker threads (0: all cores; at most 1,024).
     #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
     /// Re-record recordings this run would not reproduce instead of stopping.
     #[arg(long)]
     pub replace: bool,
+    /// Record only shard I of N (see `vtlift plan`); without it, every episode and the
+    /// merged `collection.jsonl`.
+    #[arg(long, value_name = "I/N", value_parser = crate::args::shard)]
+    pub shard: Option<vtlift_eval::runner::Shard>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -263,14 +268,10 @@ pub fn collection_conditions(preset: &str) -> Result<Vec<vtlift_sim::condition::
 
 pub fn collect_cmd(a: CollectArgs) -> Result<()> {
     let conds = collection_conditions(&a.preset)?;
+    let engine = a.engine.engine()?;
     let t0 = std::time::Instant::now();
     let recs = collect::collect(
-        &conds,
-        &a.out,
-        backend(&a.backend)?,
-        a.threads,
-        !a.quiet,
-        a.replace,
+        &conds, &a.out, engine, a.threads, !a.quiet, a.replace, a.shard,
     )
     .map_err(anyhow::Error::msg)?;
     let lifted = recs.iter().filter(|r| r.outcome.strict_lift).count();

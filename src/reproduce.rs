@@ -47,6 +47,43 @@ pub struct ReproduceArgs {
     /// No progress bars (stage lines still go to stderr).
     #[arg(long)]
     pub quiet: bool,
+    /// Run only this stage's units (with `--shard`, only that shard's), then stop: no
+    /// stage log, tables or report. A later run without it finds the units done and merges
+    /// (what `vtlift plan` schedules).
+    #[arg(long, value_enum)]
+    pub stage: Option<StageName>,
+    /// With `--stage`: only shard I of N of its units (`slurm`: the array task's).
+    #[arg(long, value_name = "I/N", value_parser = crate::args::shard, requires = "stage")]
+    pub shard: Option<runner::Shard>,
+}
+
+/// The stages a sharded run can be asked for (`--stage`); the rest (forecast, tables,
+/// summary, report) belong to the merging run.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StageName {
+    /// Record the collection episodes (one unit per episode).
+    Collect,
+    /// Train the world models (one unit per model).
+    WorldModels,
+    /// Train the imagined actors, WM-BC and WM-RL (one unit per world model).
+    Actors,
+    /// Train reactive BC + IQL (one unit per modality and seed).
+    Reactive,
+    /// Run the policies on the test conditions (one unit per execution).
+    Evaluate,
+}
+
+impl StageName {
+    /// The name on the command line.
+    pub fn arg(self) -> &'static str {
+        match self {
+            StageName::Collect => "collect",
+            StageName::WorldModels => "world-models",
+            StageName::Actors => "actors",
+            StageName::Reactive => "reactive",
+            StageName::Evaluate => "evaluate",
+        }
+    }
 }
 
 /// One stage's entry in `stages.json`.
@@ -150,9 +187,26 @@ struct Ctx {
     threads: usize,
     quiet: bool,
     stages: StagesFile,
+    /// `--stage`: run only this stage, without the stage log.
+    only: Option<StageName>,
+    /// `--shard`: only these units of it.
+    shard: Option<runner::Shard>,
 }
 
 impl Ctx {
+    /// Whether unit `k` of the running stage is this run's.
+    fn owns(&self, k: usize) -> bool {
+        runner::owns(self.shard, k)
+    }
+
+    /// Where a finished unit's file hashes are kept apart from `stages.json`, so shards
+    /// running at once never write the same file.
+    fn marker(&self, dir: &Path) -> PathBuf {
+        self.out
+            .join("units")
+            .join(format!("{}.json", self.rel(dir)))
+    }
+
     fn data(&self) -> PathBuf {
         self.out.join("data")
     }
@@ -215,17 +269,22 @@ impl Ctx {
     /// Whether the unit directory `dir` of stage `name` is finished: its files are exactly
     /// the ones logged for it, with their hashes (a missing, changed or never-logged file
     /// means it is trained again).
+    /// A unit finished by a sharded run counts through its marker file, with the same
+    /// check.
     fn unit_done(&self, name: &str, dir: &Path) -> bool {
-        let Some(log) = self.log(name) else {
-            return false;
-        };
         let prefix = format!("{}/", self.rel(dir));
-        let logged: Vec<FileHash> = log
-            .outputs
-            .iter()
-            .filter(|f| f.path.starts_with(&prefix))
-            .cloned()
-            .collect();
+        let logged: Vec<FileHash> = match self.log(name) {
+            Some(log) if log.outputs.iter().any(|f| f.path.starts_with(&prefix)) => log
+                .outputs
+                .iter()
+                .filter(|f| f.path.starts_with(&prefix))
+                .cloned()
+                .collect(),
+            _ => std::fs::read_to_string(self.marker(dir))
+                .ok()
+                .and_then(|t| serde_json::from_str(&t).ok())
+                .unwrap_or_default(),
+        };
         !logged.is_empty()
             && self.changed(&logged).is_none()
             && unit_files(dir).len() == logged.len()
@@ -246,6 +305,13 @@ impl Ctx {
             .iter()
             .map(|f| self.hash(f))
             .collect::<Result<Vec<_>>>()?;
+        write_atomic(
+            self.marker(dir),
+            serde_json::to_string_pretty(&hashes)?.as_bytes(),
+        )?;
+        if self.only.is_some() {
+            return Ok(());
+        }
         let log = self.current(name);
         log.outputs.retain(|f| !f.path.starts_with(&prefix));
         log.outputs.extend(hashes);
@@ -264,6 +330,24 @@ impl Ctx {
         outputs: impl Fn(&Path) -> Vec<PathBuf>,
         body: impl FnOnce(&mut Ctx) -> Result<(usize, usize)>,
     ) -> Result<()> {
+        if let Some(only) = self.only {
+            // A stage-only run: that stage's (shard of) units, nothing logged.
+            if stage_name(name) != Some(only) {
+                return Ok(());
+            }
+            let shard = self
+                .shard
+                .map(|s| format!(" shard {s}"))
+                .unwrap_or_default();
+            eprintln!("== {name}{shard}");
+            let t0 = Instant::now();
+            let (produced, reused) = body(self).with_context(|| format!("stage `{name}`"))?;
+            eprintln!(
+                "== {name}{shard}: {produced} produced, {reused} reused, {:.1} s",
+                t0.elapsed().as_secs_f64()
+            );
+            return Ok(());
+        }
         let digest = self.inputs_digest(inputs);
         let why = match self.log(name) {
             None => None,
@@ -316,6 +400,18 @@ impl Ctx {
         eprintln!("== {name}: {produced} produced, {reused} reused, {wall_s:.1} s");
         self.save()
     }
+}
+
+/// The `--stage` a logged stage name answers to.
+fn stage_name(name: &str) -> Option<StageName> {
+    Some(match name {
+        "collect" => StageName::Collect,
+        "world models" => StageName::WorldModels,
+        ACTORS => StageName::Actors,
+        REACTIVE => StageName::Reactive,
+        n if n.starts_with("evaluate") => StageName::Evaluate,
+        _ => return None,
+    })
 }
 
 /// The entries directly in `dir` that `keep` accepts, sorted (none if `dir` is unreadable).
@@ -386,6 +482,8 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         threads: a.threads,
         quiet: a.quiet,
         stages,
+        only: a.stage,
+        shard: a.shard,
     };
     let lp = plan.learner_preset;
 
@@ -403,6 +501,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                 c.threads,
                 !c.quiet,
                 true,
+                c.shard,
             )
             .map_err(anyhow::Error::msg)?;
             Ok((recs.len().saturating_sub(before), before.min(recs.len())))
@@ -415,9 +514,13 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         |_| Vec::new(),
         |c| {
             let mut n = (0, 0);
-            for &(m, s) in &plan.world_models {
+            for (k, &(m, s)) in plan.world_models.iter().enumerate() {
+                if !c.owns(k) {
+                    continue;
+                }
                 let dir = c.models().join(format!("wm-{m}-s{s}"));
                 if c.unit_done("world models", &dir) {
+                    c.unit_finished("world models", &dir)?;
                     n.1 += 1;
                     continue;
                 }
@@ -468,6 +571,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             threads: c.threads,
             progress: !c.quiet,
             replace: true,
+            shard: c.shard,
             ..runner::RunConfig::new(backend, eval_dir.clone())
         };
         let (_, reuse) = runner::run_protocol_counted(&ms, &conds, &cfg)?;
@@ -476,6 +580,17 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             reuse.reused,
         ))
     })?;
+
+    if let Some(only) = ctx.only {
+        eprintln!(
+            "stage {}{} done; run `vtlift reproduce --preset {} --out {}` without --stage to merge",
+            only.arg(),
+            ctx.shard.map(|s| format!(" shard {s}")).unwrap_or_default(),
+            a.preset,
+            out.display()
+        );
+        return Ok(());
+    }
 
     let forecast_dir = out.join("forecast");
     ctx.stage(
@@ -557,12 +672,17 @@ fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
         |_| Vec::new(),
         |c| {
             let mut n = (0, 0);
-            for m in MODALITIES {
-                for s in SEEDS {
+            for (k, (m, s)) in all_world_models().into_iter().enumerate() {
+                if !c.owns(k) {
+                    continue;
+                }
+                {
                     let dir = |stage: &str| c.models().join(format!("wm-{stage}-{m}-s{s}"));
                     let (bc, rl) = (dir("bc"), dir("rl"));
                     let mode = match (c.unit_done(ACTORS, &bc), c.unit_done(ACTORS, &rl)) {
                         (true, true) => {
+                            c.unit_finished(ACTORS, &bc)?;
+                            c.unit_finished(ACTORS, &rl)?;
                             n.1 += 2;
                             continue;
                         }
@@ -602,11 +722,17 @@ fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
         |_| Vec::new(),
         |c| {
             let mut n = (0, 0);
-            for m in MODALITIES {
-                for s in SEEDS {
+            for (k, (m, s)) in all_world_models().into_iter().enumerate() {
+                if !c.owns(k) {
+                    continue;
+                }
+                {
                     let dirs =
                         ["bc", "iql"].map(|algo| c.models().join(format!("{algo}-{m}-s{s}")));
                     if dirs.iter().all(|d| c.unit_done(REACTIVE, d)) {
+                        for d in &dirs {
+                            c.unit_finished(REACTIVE, d)?;
+                        }
                         n.1 += 2;
                         continue;
                     }

@@ -20,10 +20,13 @@ needs_mujoco!(
     squeeze_normal_agrees_within_2_percent_at_every_cap,
     lift_and_hold_agree_on_height_normal_and_vertical_shear_sum,
     protocol_episodes_agree_on_outcomes,
+    finger_hull_takes_robosuites_share_of_a_20_n_squeeze,
+    tall_box_at_the_friction_limit_lifts_alike,
 );
 
 #[cfg(feature = "mujoco")]
 mod body {
+    use vtlift_sim::backend::collision::Class;
     use vtlift_sim::backend::{BackendKind, Partner};
     use vtlift_sim::condition::{study_test_conditions, Condition};
     use vtlift_sim::env::LiftEnv;
@@ -164,6 +167,123 @@ mod body {
                 c.episode_id,
                 rec[0].peak_n,
                 rec[1].peak_n
+            );
+        }
+    }
+
+    fn hull(c: Class) -> bool {
+        matches!(c, Class::Hull1 | Class::Hull2)
+    }
+
+    /// robosuite's finger hull sits 0.4 mm behind the pad face. Squeezing the legacy cube at
+    /// 20 N, MuJoCo's soft contacts sink both in: one hull contact per finger carrying about
+    /// 11 % (robosuite reference: 2.2–2.3 N of 20 N). rapier's rigid hull takes what the
+    /// sprung pad passes on beyond 0.4 mm of travel (printed; `HullMount`, sim/CALIBRATION.md);
+    /// the finger's total normal, the tactile reading, must agree within 2 % regardless.
+    pub fn finger_hull_takes_robosuites_share_of_a_20_n_squeeze() {
+        let c = condition(0.06, 1.0, 20.0);
+        let mut totals = [[0.0; 2]; 2];
+        for (e, kind) in ENGINES.into_iter().enumerate() {
+            let mut sim = Sim::new(kind).unwrap();
+            experiments::hold(&mut sim, &c, 1.0, 30).unwrap();
+            for k in 0..2u8 {
+                let mine: Vec<_> = sim
+                    .contacts()
+                    .iter()
+                    .filter(|x| x.partner == Partner::Finger(k))
+                    .collect();
+                let total: f64 = mine.iter().map(|x| x.normal_force).sum();
+                let on_hull: Vec<_> = mine.iter().filter(|x| hull(x.geom)).collect();
+                let share = on_hull.iter().map(|x| x.normal_force).sum::<f64>() / total;
+                totals[e][k as usize] = total;
+                if kind == BackendKind::Mujoco {
+                    assert_eq!(
+                        on_hull.len(),
+                        1,
+                        "finger {k}: hull contacts {}",
+                        on_hull.len()
+                    );
+                    assert!(
+                        (0.08..0.16).contains(&share),
+                        "finger {k}: hull share {share}"
+                    );
+                } else {
+                    eprintln!(
+                        "rapier finger {k}: hull share {share:.3} ({} contacts)",
+                        on_hull.len()
+                    );
+                }
+            }
+        }
+        for k in 0..2 {
+            let (r, m) = (totals[0][k], totals[1][k]);
+            assert!(
+                (r - m).abs() < 0.02 * m && (m - 20.0).abs() < 0.4,
+                "finger {k}: {r} vs {m}"
+            );
+        }
+    }
+
+    /// A tall box at μ 0.3 with the friction capacity only 1.53 × its weight (the study's
+    /// feasibility edge, 2 μ F / m g ≥ 1.5): closed at the 6 N cap, lifted 0.10 m and held.
+    /// Per substep where either touches, the engines' normal forces must track (median
+    /// |Δ| ≤ 0.05 N, p90 ≤ 0.25 N: measured 0.00 / 0.04 N; the closing impacts differ most)
+    /// and so must the vertical shear summed over both fingers (≤ 0.1 / 0.5 N); the final
+    /// heights agree within 2 mm and the summed vertical shear equals m g within 3 % in both.
+    pub fn tall_box_at_the_friction_limit_lifts_alike() {
+        let mut c = condition(0.24, 0.3, 6.0);
+        c.half_size = [0.018, 0.018, 0.030];
+        c.cube_init = [0.0, 0.0, scene::TABLE_TOP_Z + c.half_size[2] + 0.001];
+        let traces: Vec<_> = ENGINES
+            .into_iter()
+            .map(|kind| {
+                let mut sim = Sim::new(kind).unwrap();
+                experiments::lift(&mut sim, &c, 15, 0.10, 30).unwrap()
+            })
+            .collect();
+        // Normal per finger, and the vertical shear summed over both fingers (the split
+        // between fingers is statically indeterminate, see the lift-and-hold test).
+        let (mut normal, mut shear) = (Vec::new(), Vec::new());
+        for (a, b) in traces[0].iter().zip(&traces[1]) {
+            for (x, y) in a.substep_tactile_n.iter().zip(&b.substep_tactile_n) {
+                for k in [0, 3] {
+                    if x[k] > 0.0 || y[k] > 0.0 {
+                        normal.push((x[k] - y[k]).abs());
+                    }
+                }
+                if x[0] > 0.0 || y[0] > 0.0 {
+                    shear.push((x[1] + x[4] - y[1] - y[4]).abs());
+                }
+            }
+        }
+        for (name, v, med, p90) in [
+            ("normal", &mut normal, 0.05, 0.25),
+            ("shear sum", &mut shear, 0.1, 0.5),
+        ] {
+            v.sort_by(f64::total_cmp);
+            let q = |p: f64| v[((v.len() - 1) as f64 * p) as usize];
+            eprintln!(
+                "{name} |Δ| median {:.3} N, p90 {:.3} N over {} samples",
+                q(0.5),
+                q(0.9),
+                v.len()
+            );
+            assert!(
+                v.len() > 1000 && q(0.5) <= med && q(0.9) <= p90,
+                "{name}: median {} p90 {}",
+                q(0.5),
+                q(0.9)
+            );
+        }
+        let (lr, lm) = (traces[0].last().unwrap(), traces[1].last().unwrap());
+        assert!((lr.cube_height_m - lm.cube_height_m).abs() < 2e-3 && lm.cube_height_m > 0.09);
+        let w = c.mass * 9.81;
+        for l in [lr, lm] {
+            let t = l.substep_tactile_n.last().unwrap();
+            assert!(
+                (t[1] + t[4] - w).abs() < 0.03 * w,
+                "shear sum {} vs m g {w}",
+                t[1] + t[4]
             );
         }
     }

@@ -9,7 +9,7 @@ use crate::runner::StaleSet;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use vtlift_sim::backend::BackendKind;
+use vtlift_sim::backend::Engine;
 use vtlift_sim::condition::Condition;
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions};
@@ -36,19 +36,26 @@ pub fn controller(c: &Condition) -> &'static str {
 pub fn collect(
     conditions: &[Condition],
     out: &Path,
-    backend: BackendKind,
+    backend: impl Into<Engine>,
     threads: usize,
     progress: bool,
     replace: bool,
+    shard: Option<crate::runner::Shard>,
 ) -> Result<Vec<EpisodeRecord>, String> {
     vtlift_files::check_output_dir(out).map_err(|e| e.to_string())?;
-    let physics = vtlift_sim::Sim::new(backend)
+    let backend: Engine = backend.into();
+    let physics = vtlift_sim::Sim::new(backend.clone())
         .map_err(|e| e.to_string())?
         .physics_sha256();
     // A recording is reused only when it is complete and was produced by what this run would
     // run now (same controller, condition, backend, physics and behaviour version).
     let mut stale = StaleSet::default();
-    let todo: Vec<usize> = (0..conditions.len())
+    let mine: Vec<usize> = (0..conditions.len())
+        .filter(|&i| crate::runner::owns(shard, i))
+        .collect();
+    let todo: Vec<usize> = mine
+        .iter()
+        .copied()
         .filter(|&i| {
             let c = &conditions[i];
             let p = recording_path(out, c);
@@ -78,7 +85,7 @@ pub fn collect(
         return Err(e.to_string());
     }
     if progress {
-        let reused = conditions.len() - todo.len();
+        let reused = mine.len() - todo.len();
         eprintln!(
             "collect: {reused} recordings reused, {} to record",
             todo.len()
@@ -106,7 +113,7 @@ pub fn collect(
     let results: Vec<Result<(), String>> = pool.install(|| {
         todo.par_iter()
             .map_init(
-                || LiftEnv::new(backend, true).map_err(|e| e.to_string()),
+                || LiftEnv::new(backend.clone(), true).map_err(|e| e.to_string()),
                 |env, &i| {
                     let env = env.as_mut().map_err(|e| e.clone())?;
                     let c = &conditions[i];
@@ -138,10 +145,15 @@ pub fn collect(
         r?;
     }
     // The record list, from the recordings (cheap relative to simulation).
-    let mut records = Vec::with_capacity(conditions.len());
-    for c in conditions {
-        let t = record::read_mcap(&recording_path(out, c)).map_err(|e| e.to_string())?;
+    let mut records = Vec::with_capacity(mine.len());
+    for &i in &mine {
+        let t =
+            record::read_mcap(&recording_path(out, &conditions[i])).map_err(|e| e.to_string())?;
         records.push(record_of(&t));
+    }
+    if shard.is_some() {
+        // The unsharded run lists every episode.
+        return Ok(records);
     }
     let mut jsonl = String::new();
     for r in &records {

@@ -64,7 +64,8 @@ pub struct DiffSummary {
     pub rapier_params: vtlift_sim::backend::rapier::RapierParams,
 }
 
-fn lvj(r: &EpisodeRecord) -> [bool; 3] {
+/// Strict lift, force violation and joint success of a record.
+pub fn lvj(r: &EpisodeRecord) -> [bool; 3] {
     [
         r.outcome.strict_lift,
         r.outcome.force_violation,
@@ -97,6 +98,31 @@ fn table1_json(records: &[EpisodeRecord]) -> serde_json::Map<String, serde_json:
     out
 }
 
+/// Hold-phase normal forces (observations 113–135), per finger `Some(N)` while in contact.
+pub type HoldProfile = Vec<[Option<f64>; 2]>;
+
+/// The hold-phase normal forces of a trajectory.
+pub fn hold_profile(t: &Trajectory) -> HoldProfile {
+    t.observations
+        .iter()
+        .filter(|o| (113..=135).contains(&o.i))
+        .map(|o| [0, 1].map(|k| o.contact[k].then_some(o.tactile[3 * k])))
+        .collect()
+}
+
+/// Relative errors |F_a − F_b| / F_b of two hold profiles where both touch and F_b > 0.1 N.
+pub fn hold_errors(a: &HoldProfile, b: &HoldProfile, out: &mut Vec<f64>) {
+    for (x, y) in a.iter().zip(b) {
+        for k in 0..2 {
+            if let (Some(fa), Some(fb)) = (x[k], y[k]) {
+                if fb > 0.1 {
+                    out.push((fa - fb).abs() / fb);
+                }
+            }
+        }
+    }
+}
+
 fn force_errors(a: &Trajectory, b: &Trajectory, substep: &mut Vec<f64>, hold: &mut Vec<f64>) {
     for (sa, sb) in a.substeps.iter().zip(&b.substeps) {
         for (x, y) in sa.iter().zip(sb) {
@@ -107,16 +133,7 @@ fn force_errors(a: &Trajectory, b: &Trajectory, substep: &mut Vec<f64>, hold: &m
             }
         }
     }
-    for (oa, ob) in a.observations.iter().zip(&b.observations) {
-        if (113..=135).contains(&oa.i) {
-            for k in 0..2 {
-                let (fa, fb) = (oa.tactile[3 * k], ob.tactile[3 * k]);
-                if oa.contact[k] && ob.contact[k] && fb > 0.1 {
-                    hold.push((fa - fb).abs() / fb);
-                }
-            }
-        }
-    }
+    hold_errors(&hold_profile(a), &hold_profile(b), hold);
 }
 
 /// A force-trace figure (both fingers' normal force per substep, both engines) for one pair.
@@ -154,6 +171,7 @@ pub fn trace_svg(a: &Trajectory, b: &Trajectory) -> String {
 /// Runs every method on every condition on both engines and writes `summary.json`,
 /// `rows.csv`, both engines' `episodes_<engine>.jsonl` and `traces/*.svg` into `out`.
 pub fn run_diff(
+    rapier: &vtlift_sim::backend::rapier::RapierParams,
     methods: &[Method],
     conditions: &[Condition],
     out: &Path,
@@ -184,7 +202,14 @@ pub fn run_diff(
             .map_init(
                 || -> Result<(LiftEnv, LiftEnv), String> {
                     Ok((
-                        LiftEnv::new(BackendKind::Rapier, false).map_err(|e| e.to_string())?,
+                        LiftEnv::new(
+                            vtlift_sim::backend::Engine {
+                                kind: BackendKind::Rapier,
+                                rapier: rapier.clone(),
+                            },
+                            false,
+                        )
+                        .map_err(|e| e.to_string())?,
                         LiftEnv::new(BackendKind::Mujoco, false).map_err(|e| e.to_string())?,
                     ))
                 },
@@ -269,7 +294,7 @@ pub fn run_diff(
         peak_abs_diff_median_n: med(&peaks),
         peak_abs_diff_p90_n: p90(&peaks),
         table1: serde_json::Value::Object(t1),
-        rapier_params: vtlift_sim::backend::rapier::RapierParams::default(),
+        rapier_params: rapier.clone(),
     };
     let mut csv = String::from("method,episode_id,agree,rapier_L,rapier_V,rapier_J,mujoco_L,mujoco_V,mujoco_J,rapier_peak_n,mujoco_peak_n,rapier_max_height_m,mujoco_max_height_m\n");
     for r in &rows {

@@ -213,6 +213,7 @@ pub fn ensure_test_recordings(
         threads,
         progress,
         true,
+        None,
     )
     .map_err(ForecastError::Collect)?;
     Ok(conditions

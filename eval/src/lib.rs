@@ -1,6 +1,7 @@
 //! vtlift experiments.
 #![warn(missing_docs)]
 pub mod branches;
+pub mod calibrate;
 pub mod collect;
 pub mod conditions;
 pub mod diff;

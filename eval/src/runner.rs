@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use vtlift_sim::backend::BackendKind;
+use vtlift_sim::backend::Engine;
 use vtlift_sim::condition::Condition;
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, EpisodeRecord, RunOptions, TactileFilter};
@@ -113,11 +113,68 @@ impl StaleSet {
     }
 }
 
+/// One of `count` disjoint parts of a stage's units (`--shard I/N`): unit `k` (in the stage's
+/// fixed unit order) belongs to shard `k mod count`. Shards of one stage can run at once into
+/// the same output folder: each writes its own units' files only, and an unsharded run of the
+/// stage afterwards finds every unit done and writes the merged files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard, `0..count`.
+    pub index: usize,
+    /// How many shards.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Most shards a stage may be cut into.
+    pub const MAX_COUNT: usize = 100_000;
+
+    /// A checked shard.
+    pub fn new(index: usize, count: usize) -> Result<Shard, String> {
+        if count == 0 || count > Self::MAX_COUNT || index >= count {
+            return Err(format!(
+                "shard {index}/{count}: need 0 <= I < N <= {}",
+                Self::MAX_COUNT
+            ));
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// Parses `I/N`.
+    pub fn parse(s: &str) -> Result<Shard, String> {
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("`{s}`: expected I/N, e.g. 0/4"))?;
+        let num = |x: &str| {
+            x.trim()
+                .parse::<usize>()
+                .map_err(|_| format!("`{s}`: `{x}` is not a whole number"))
+        };
+        Shard::new(num(i)?, num(n)?)
+    }
+
+    /// Whether unit `k` is this shard's.
+    pub fn owns(self, k: usize) -> bool {
+        k % self.count == self.index
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// Whether unit `k` is to be run under an optional shard (no shard: every unit).
+pub fn owns(shard: Option<Shard>, k: usize) -> bool {
+    shard.is_none_or(|s| s.owns(k))
+}
+
 /// How to run.
 #[derive(Clone, Debug)]
 pub struct RunConfig {
-    /// Physics engine.
-    pub backend: BackendKind,
+    /// Physics engine and its settings.
+    pub backend: Engine,
     /// Output directory.
     pub out_dir: PathBuf,
     /// Worker threads (0: all cores).
@@ -129,18 +186,22 @@ pub struct RunConfig {
     pub replace: bool,
     /// Further inputs every record of this run depends on ([`Provenance::extra`]).
     pub extra: BTreeMap<String, String>,
+    /// Run only this shard's executions (slot `method × conditions + condition`), write
+    /// their records and not `episodes.jsonl`; returns only their records.
+    pub shard: Option<Shard>,
 }
 
 impl RunConfig {
     /// `backend` into `out_dir`, on all cores, quietly, refusing stale records.
-    pub fn new(backend: BackendKind, out_dir: impl Into<PathBuf>) -> Self {
+    pub fn new(backend: impl Into<Engine>, out_dir: impl Into<PathBuf>) -> Self {
         RunConfig {
-            backend,
+            backend: backend.into(),
             out_dir: out_dir.into(),
             threads: 0,
             progress: false,
             replace: false,
             extra: BTreeMap::new(),
+            shard: None,
         }
     }
 }
@@ -256,7 +317,7 @@ where
             .into());
         }
     }
-    let physics = vtlift_sim::Sim::new(cfg.backend)
+    let physics = vtlift_sim::Sim::new(cfg.backend.clone())
         .map_err(|e| RunError::Sim(e.to_string()))?
         .physics_sha256();
     let mut jobs = Vec::new();
@@ -265,6 +326,10 @@ where
     let mut stale = StaleSet::default();
     for (mi, m) in methods.iter().enumerate() {
         for (ci, c) in conditions.iter().enumerate() {
+            if !owns(cfg.shard, mi * conditions.len() + ci) {
+                done.push(None);
+                continue;
+            }
             let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
             let want = expected_provenance(m, c, cfg, &physics);
             let existing = if path.exists() {
@@ -322,7 +387,7 @@ where
     let results: Vec<Result<(usize, R), E>> = pool.install(|| {
         jobs.par_iter()
             .map_init(
-                || LiftEnv::new(cfg.backend, false).map_err(|e| e.to_string()),
+                || LiftEnv::new(cfg.backend.clone(), false).map_err(|e| e.to_string()),
                 |env, &(mi, ci)| {
                     let env = env.as_mut().map_err(|e| RunError::Sim(e.clone()))?;
                     let (m, c) = (&methods[mi], &conditions[ci]);
@@ -340,6 +405,10 @@ where
     for r in results {
         let (slot, rec) = r?;
         done[slot] = Some(rec);
+    }
+    if cfg.shard.is_some() {
+        // A shard's records only; the unsharded run writes the merged file.
+        return Ok((done.into_iter().flatten().collect(), reuse));
     }
     let records: Vec<R> = done
         .into_iter()

@@ -32,7 +32,8 @@ fn collect_train_forecast_smoke() {
         .iter()
         .map(|s| all.iter().find(|c| c.split == *s).unwrap().clone())
         .collect();
-    vtlift_eval::collect::collect(&conds, &data, BackendKind::Rapier, 2, false, false).unwrap();
+    vtlift_eval::collect::collect(&conds, &data, BackendKind::Rapier, 2, false, false, None)
+        .unwrap();
     let ds = Dataset::load_dir(&data, &LoadOptions::default()).unwrap();
     assert_eq!(ds.len(), 3);
     let models = root.join("models");

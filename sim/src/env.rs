@@ -3,7 +3,7 @@
 //! Each observation carries the policy inputs (RGB, tactile, proprioception) and the privileged
 //! quantities the protocol records (height, support, contacts, box pose, …). Policies see only
 //! [`Observation::policy_view`]. Rendering is optional and never touches the physics.
-use crate::backend::{BackendKind, Partner};
+use crate::backend::Partner;
 use crate::condition::Condition;
 use crate::error::{check_finite, Result, SimError};
 use crate::protocol::{self, script::Script};
@@ -106,8 +106,9 @@ pub struct LiftEnv {
 }
 
 impl LiftEnv {
-    /// An environment on `backend`; `render` turns the camera on.
-    pub fn new(backend: BackendKind, render: bool) -> Result<Self> {
+    /// An environment on `backend` (a [`BackendKind`] or an [`Engine`](crate::backend::Engine)
+    /// with settings); `render` turns the camera on.
+    pub fn new(backend: impl Into<crate::backend::Engine>, render: bool) -> Result<Self> {
         Ok(Self::with_sim(Sim::new(backend)?, render))
     }
 

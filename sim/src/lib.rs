@@ -16,6 +16,7 @@ pub mod env;
 pub mod episode;
 pub mod error;
 pub mod experiments;
+pub mod mesh;
 pub mod mjcf;
 #[cfg(feature = "mujoco")]
 pub mod mujoco;

@@ -64,7 +64,42 @@ struct PairGeom {
     material: ContactMaterial,
 }
 
-fn shape_attrs(s: &GeomShape) -> String {
+/// Mesh assets of the scene: one per distinct vertex set, named after its file.
+#[derive(Default)]
+struct Meshes(Vec<(String, Vec<nalgebra::Vector3<f64>>)>);
+
+impl Meshes {
+    /// The asset name for a hull, adding it if new.
+    fn name(&mut self, file: &str, vertices: &[nalgebra::Vector3<f64>]) -> String {
+        if let Some((name, _)) = self.0.iter().find(|(_, v)| v == vertices) {
+            return name.clone();
+        }
+        let stem: String = std::path::Path::new(file)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect();
+        let name = format!("{stem}_{}", self.0.len());
+        self.0.push((name.clone(), vertices.to_vec()));
+        name
+    }
+
+    /// The `<asset>` block: vertices only, so MuJoCo takes their convex hull as it does for
+    /// every collision mesh.
+    fn xml(&self) -> String {
+        let mut x = String::from("  <asset>\n");
+        for (name, v) in &self.0 {
+            let vs: Vec<String> = v.iter().map(|p| v3(&[p.x, p.y, p.z])).collect();
+            let _ = writeln!(x, r#"    <mesh name="{name}" vertex="{}"/>"#, vs.join("  "));
+        }
+        x.push_str("  </asset>\n");
+        x
+    }
+}
+
+fn shape_attrs(s: &GeomShape, meshes: &mut Meshes) -> String {
     match *s {
         GeomShape::Box { half } => format!(
             r#"type="box" size="{} {} {}""#,
@@ -81,6 +116,10 @@ fn shape_attrs(s: &GeomShape) -> String {
             half_length,
         } => format!(r#"type="capsule" size="{} {}""#, n(radius), n(half_length)),
         GeomShape::Sphere { radius } => format!(r#"type="sphere" size="{}""#, n(radius)),
+        GeomShape::ConvexMesh {
+            ref vertices,
+            ref file,
+        } => format!(r#"type="mesh" mesh="{}""#, meshes.name(file, vertices)),
     }
 }
 
@@ -101,6 +140,8 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
         v3(&scene::GRAVITY)
     );
     let _ = writeln!(x, r#"  <size memory="8M"/>"#);
+    let asset_at = x.len();
+    let mut meshes = Meshes::default();
     let _ = writeln!(x, "  <worldbody>");
     let table_mat = ContactMaterial {
         friction: scene::TABLE_FRICTION,
@@ -137,8 +178,7 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
         depth: usize,
         origin: Isometry3<f64>,
         cond: &Condition,
-        x: &mut String,
-        geoms: &mut Vec<PairGeom>,
+        (x, geoms, meshes): (&mut String, &mut Vec<PairGeom>, &mut Meshes),
     ) {
         let pad = "  ".repeat(depth);
         let link = &robot.links[li];
@@ -201,11 +241,11 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
                 let _ = writeln!(
                     x,
                     r#"{pad}  <geom name="{name}" {} {} contype="0" conaffinity="0" mass="0"/>"#,
-                    shape_attrs(&g.shape),
+                    shape_attrs(&g.shape, meshes),
                     pose_attrs(&g.origin)
                 );
                 let mut material = link.material.clone();
-                if matches!(class, Class::Finger1 | Class::Finger2) {
+                if class.finger().is_some() {
                     material.friction[0] = cond.friction;
                 }
                 geoms.push(PairGeom {
@@ -219,7 +259,14 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
         for (cj, j) in robot.joints.iter().enumerate() {
             if j.parent == li {
                 debug_assert_eq!(robot.links[j.child].parent_joint, Some(cj));
-                write_link(robot, j.child, depth + 1, j.origin, cond, x, geoms);
+                write_link(
+                    robot,
+                    j.child,
+                    depth + 1,
+                    j.origin,
+                    cond,
+                    (x, geoms, meshes),
+                );
             }
         }
         let _ = writeln!(x, "{pad}</body>");
@@ -230,9 +277,11 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
         2,
         scene::robot_base(),
         condition,
-        &mut x,
-        &mut geoms,
+        (&mut x, &mut geoms, &mut meshes),
     );
+    if !meshes.0.is_empty() {
+        x.insert_str(asset_at, &meshes.xml());
+    }
 
     // The box.
     let inertia = scene::box_inertia(condition.mass, condition.half_size);
@@ -348,5 +397,40 @@ mod tests {
         assert!(xml.contains(r#"cone="elliptic" impratio="20""#));
         // Arm links collide with nothing.
         assert!(!xml.contains("panda_link3_collision"));
+    }
+
+    #[test]
+    fn finger_and_hand_hulls_are_mesh_assets_paired_as_robosuite_filters_them() {
+        let c = crate::condition::study_test_conditions()[0].clone();
+        let xml = scene_xml(&crate::assets::panda(), &c);
+        // One asset per distinct hull (both fingers share one), before the worldbody.
+        let assets = xml.find("<asset>").expect("asset block");
+        assert!(assets < xml.find("<worldbody>").unwrap());
+        assert_eq!(xml.matches("<mesh name=").count(), 2, "{xml}");
+        let (h1, h2) = (
+            link_geom_name("panda_leftfinger", 0),
+            link_geom_name("panda_rightfinger", 0),
+        );
+        let (p1, p2) = (
+            link_geom_name("panda_leftfinger_tip", 0),
+            link_geom_name("panda_rightfinger_tip", 0),
+        );
+        let pair = |a: &str, b: &str| {
+            xml.lines().find(|l| {
+                l.contains("<pair")
+                    && (l.contains(&format!(r#"geom1="{a}" geom2="{b}""#))
+                        || l.contains(&format!(r#"geom1="{b}" geom2="{a}""#)))
+            })
+        };
+        assert!(pair(&h1, &h2).is_none() && pair(&h1, &p1).is_none());
+        assert!(pair(&h1, &p2).is_some() && pair(&p1, &p2).is_some());
+        // Hull–box: condim 4, the condition's sliding friction, solref (0.02, 1).
+        let line = pair(&h1, CUBE_GEOM).expect("hull-box pair");
+        assert!(
+            line.contains(r#"condim="4""#)
+                && line.contains(r#"friction="0.6 0.6 0.005 0.0001 0.0001""#)
+                && line.contains(r#"solref="0.02 1.0""#),
+            "{line}"
+        );
     }
 }

@@ -16,7 +16,11 @@ use std::collections::BTreeMap;
 /// The version of everything in code that shapes a result (controllers, scene, OSC, tactile
 /// extraction, outcomes, network inference, selector). Bump it whenever results change; the
 /// golden-hash tests (`tests/golden.rs`) fail until it is bumped and their hashes renewed.
-pub const BEHAVIOUR_VERSION: u32 = 1;
+///
+/// History: 1 — first provenance-keyed results; 2 — robosuite's finger and hand collision
+/// hulls replace the primitive boxes (both engines), rapier recalibrated on the collection
+/// conditions.
+pub const BEHAVIOUR_VERSION: u32 = 2;
 
 static COMMIT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
 

@@ -39,10 +39,8 @@ pub const GRIP_SITE_LINK: &str = "grip_site";
 pub const HAND_LINK: &str = "panda_hand";
 /// The gripper body (holds the hand collision box).
 pub const GRIPPER_LINK: &str = "panda_gripper";
-/// Links of finger 1 (left) that carry collision geometry: the finger body and its pad.
-pub const FINGER1_LINKS: [&str; 2] = ["panda_leftfinger", "panda_leftfinger_tip"];
-/// Links of finger 2 (right).
-pub const FINGER2_LINKS: [&str; 2] = ["panda_rightfinger", "panda_rightfinger_tip"];
+/// The finger bodies (left = finger 1), which carry robosuite's finger collision hull.
+pub const FINGER_BODY_LINKS: [&str; 2] = ["panda_leftfinger", "panda_rightfinger"];
 /// The pad links, whose geometry centres define the closing axis of the tactile basis.
 pub const PAD_LINKS: [&str; 2] = ["panda_leftfinger_tip", "panda_rightfinger_tip"];
 

@@ -5,7 +5,7 @@
 //! 0.002 s substep from fresh kinematics and dynamics), the gripper-rate interface (updated once
 //! per action) and the tactile extraction (after every substep, with the per-finger substep
 //! peak of the normal force over each action).
-use crate::backend::{self, Backend, BackendKind, CubeContact};
+use crate::backend::{self, Backend, CubeContact, Engine};
 use crate::condition::Condition;
 use crate::control::{GripperRate, Osc, OscParams};
 use crate::error::{check_finite, Result, SimError};
@@ -47,10 +47,11 @@ pub struct Sim {
 }
 
 impl Sim {
-    /// A simulator on the given engine with the built-in Panda.
-    pub fn new(kind: BackendKind) -> Result<Self> {
+    /// A simulator on the given engine (a [`BackendKind`] or an [`Engine`] with settings)
+    /// with the built-in Panda.
+    pub fn new(engine: impl Into<Engine>) -> Result<Self> {
         let robot = crate::assets::panda();
-        Self::with_backend(backend::create_with(kind, robot.clone())?, robot)
+        Self::with_backend(backend::create_with(engine, robot.clone())?, robot)
     }
 
     /// A simulator around an existing backend built for `robot`.

@@ -87,6 +87,7 @@ mod tests {
     ) -> CubeContact {
         CubeContact {
             partner,
+            geom: crate::backend::collision::Class::Pad1,
             point: Vector3::zeros(),
             normal,
             normal_force: fn_,

@@ -3,8 +3,12 @@
 //! Standard URDF is parsed by `urdf-rs`; the `<vtlift>` block (joint armature, position
 //! actuators, contact materials, see `assets/panda.urdf`) by our own small schema. Every
 //! problem comes back as a [`SimError`] that names the link, joint or field: a malformed file,
-//! a joint referring to a missing link, a negative mass, a mesh (only primitives are
-//! supported), a kinematic loop.
+//! a joint referring to a missing link, a negative mass, a missing or unreadable mesh, a
+//! visual mesh (the camera draws primitives only), a kinematic loop.
+//!
+//! Collision meshes (`<mesh filename=".." scale=".."/>`, OBJ or STL) become their convex hull,
+//! as MuJoCo collides them. A file path is relative to the URDF's folder; the built-in URDF's
+//! meshes are embedded ([`crate::assets::builtin_file`]). `package://` URIs are not resolved.
 use crate::error::{Result, SimError};
 use crate::robot::description::{
     ContactMaterial, Geom, GeomShape, Inertial, Joint, JointKind, Link, PositionActuator,
@@ -21,17 +25,57 @@ pub fn load_urdf_file(path: &Path) -> Result<RobotDescription> {
         path: path.to_path_buf(),
         source,
     })?;
-    load_urdf_str(&text, &path.display().to_string())
+    let dir = path.parent().unwrap_or(Path::new("."));
+    parse(&text, &path.display().to_string(), MeshFiles::Dir(dir))
 }
 
 /// Parses and validates URDF text; `origin` names it in errors (a path or `"<string>"`).
+/// Mesh files are looked up among the built-in assets (`meshes/…`).
 pub fn load_urdf_str(text: &str, origin: &str) -> Result<RobotDescription> {
+    parse(text, origin, MeshFiles::Builtin)
+}
+
+/// Where a URDF's mesh files are found.
+#[derive(Clone, Copy)]
+enum MeshFiles<'a> {
+    /// Among the embedded assets, by their path under `assets/`.
+    Builtin,
+    /// Relative to this folder.
+    Dir(&'a Path),
+}
+
+impl MeshFiles<'_> {
+    fn read(self, file: &str, what: &str, origin: &str) -> Result<Vec<u8>> {
+        if file.contains("://") {
+            return Err(invalid(
+                origin,
+                format!("{what}: mesh `{file}`: URIs are not resolved; give a path relative to the URDF"),
+            ));
+        }
+        match self {
+            MeshFiles::Builtin => crate::assets::builtin_file(file)
+                .map(|b| b.to_vec())
+                .ok_or_else(|| {
+                    invalid(
+                        origin,
+                        format!("{what}: mesh `{file}` is not a built-in asset; load the URDF from a file to use your own meshes"),
+                    )
+                }),
+            MeshFiles::Dir(dir) => {
+                let path = dir.join(file);
+                std::fs::read(&path).map_err(|source| SimError::Io { path, source })
+            }
+        }
+    }
+}
+
+fn parse(text: &str, origin: &str, meshes: MeshFiles) -> Result<RobotDescription> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| SimError::UrdfSyntax {
         origin: origin.into(),
         message: e.to_string(),
     })?;
     let ext = parse_extension(text, origin)?;
-    build(robot, ext, origin)
+    build(robot, ext, origin, meshes)
 }
 
 #[derive(Deserialize, Default)]
@@ -125,7 +169,12 @@ fn numbers<const N: usize>(s: &str, what: &str, origin: &str) -> Result<[f64; N]
     })
 }
 
-fn shape(g: &urdf_rs::Geometry, what: &str, origin: &str) -> Result<GeomShape> {
+fn shape(
+    g: &urdf_rs::Geometry,
+    what: &str,
+    origin: &str,
+    meshes: Option<MeshFiles>,
+) -> Result<GeomShape> {
     let positive = |name: &str, v: f64| -> Result<f64> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
@@ -155,11 +204,28 @@ fn shape(g: &urdf_rs::Geometry, what: &str, origin: &str) -> Result<GeomShape> {
         urdf_rs::Geometry::Sphere { radius } => GeomShape::Sphere {
             radius: positive("sphere radius", *radius)?,
         },
-        urdf_rs::Geometry::Mesh { filename, .. } => {
-            return Err(invalid(
-                origin,
-                format!("{what}: mesh `{filename}` is not supported; use primitive shapes"),
-            ))
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let Some(files) = meshes else {
+                return Err(invalid(
+                    origin,
+                    format!("{what}: mesh `{filename}`: visual meshes are not supported (the camera draws primitives); use primitive shapes"),
+                ));
+            };
+            let bytes = files.read(filename, what, origin)?;
+            let mut points = crate::mesh::read_vertices(&bytes, filename)?;
+            if let Some(s) = scale {
+                for k in 0..3 {
+                    positive("mesh scale", s.0[k])?;
+                }
+                for p in &mut points {
+                    *p = p.component_mul(&Vector3::new(s.0[0], s.0[1], s.0[2]));
+                }
+            }
+            let (vertices, _) = crate::mesh::convex_hull(&points, filename)?;
+            GeomShape::ConvexMesh {
+                vertices,
+                file: filename.clone(),
+            }
         }
     })
 }
@@ -184,7 +250,12 @@ fn rgba(
         .ok_or_else(|| invalid(origin, format!("{what}: unknown material `{}`", m.name)))
 }
 
-fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDescription> {
+fn build(
+    robot: urdf_rs::Robot,
+    ext: ExtBlock,
+    origin: &str,
+    meshes: MeshFiles,
+) -> Result<RobotDescription> {
     let mut named = BTreeMap::new();
     for m in &robot.materials {
         if let Some(c) = &m.color {
@@ -367,7 +438,7 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
             visuals.push(Geom {
                 name: v.name.clone(),
                 origin: pose(&v.origin),
-                shape: shape(&v.geometry, &what, origin)?,
+                shape: shape(&v.geometry, &what, origin, None)?,
                 rgba: rgba(&v.material, &named, &what, origin)?,
             });
         }
@@ -381,7 +452,7 @@ fn build(robot: urdf_rs::Robot, ext: ExtBlock, origin: &str) -> Result<RobotDesc
             collisions.push(Geom {
                 name: c.name.clone(),
                 origin: pose(&c.origin),
-                shape: shape(&c.geometry, &what, origin)?,
+                shape: shape(&c.geometry, &what, origin, Some(meshes))?,
                 rgba: colour,
             });
         }
@@ -592,11 +663,66 @@ mod tests {
             r#"<box size="0.1 0.2 0.3"/>"#,
             r#"<mesh filename="x.stl"/>"#,
         ));
-        assert!(e.contains("mesh `x.stl` is not supported"), "{e}");
+        assert!(e.contains("mesh `x.stl` is not a built-in asset"), "{e}");
+        let e = err(&TINY.replace(
+            r#"<box size="0.1 0.2 0.3"/>"#,
+            r#"<mesh filename="package://p/x.stl"/>"#,
+        ));
+        assert!(e.contains("URIs are not resolved"), "{e}");
+        let e = err(&TINY.replace(
+            r#"<collision><geometry><box size="0.1 0.2 0.3"/></geometry></collision>"#,
+            r#"<visual><geometry><mesh filename="meshes/finger_hull.obj"/></geometry></visual>"#,
+        ));
+        assert!(e.contains("visual meshes are not supported"), "{e}");
         let e = err(&TINY.replace(r#"joint_armature joint="j""#, r#"joint_armature joint="k""#));
         assert!(e.contains("names joint `k`"), "{e}");
         let e = err(&TINY.replace(r#"solref="0.01 0.5""#, r#"solref="0.01""#));
         assert!(e.contains("expected 2 numbers"), "{e}");
+    }
+
+    #[test]
+    fn collision_meshes_become_their_hull_from_assets_or_the_urdf_folder() {
+        let with = |file: &str, scale: &str| {
+            TINY.replace(
+                r#"<box size="0.1 0.2 0.3"/>"#,
+                &format!(r#"<mesh filename="{file}"{scale}/>"#),
+            )
+        };
+        let r = load_urdf_str(&with("meshes/finger_hull.obj", ""), "<t>").unwrap();
+        let GeomShape::ConvexMesh { vertices, file } = &r.links[1].collisions[0].shape else {
+            panic!("not a mesh");
+        };
+        assert_eq!(
+            (vertices.len(), file.as_str()),
+            (18, "meshes/finger_hull.obj")
+        );
+        // robosuite's finger mesh bounding box: x ±0.0105, y [-0.0001, 0.0264], z [0.0001, 0.0539].
+        let (centre, half) = r.links[1].collisions[0].shape.bounding_box();
+        let (lo, hi) = (centre - half, centre + half);
+        let want = [(-0.0105, 0.0105), (-0.0001, 0.0264), (0.0001, 0.0539)];
+        for k in 0..3 {
+            assert!(
+                (lo[k] - want[k].0).abs() < 1e-4 && (hi[k] - want[k].1).abs() < 1e-4,
+                "{lo} {hi}"
+            );
+        }
+
+        // From a file: the mesh is found next to the URDF, and scaled.
+        let dir = std::env::temp_dir().join(format!("vtlift-urdf-mesh-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("m")).unwrap();
+        std::fs::write(
+            dir.join("m/t.obj"),
+            crate::assets::builtin_file("meshes/finger_hull.obj").unwrap(),
+        )
+        .unwrap();
+        std::fs::write(dir.join("r.urdf"), with("m/t.obj", r#" scale="2 2 2""#)).unwrap();
+        let r2 = load_urdf_file(&dir.join("r.urdf")).unwrap();
+        let (_, half2) = r2.links[1].collisions[0].shape.bounding_box();
+        assert!((half2 - 2.0 * half).norm() < 1e-7, "{half2} vs {half}");
+        std::fs::write(dir.join("r.urdf"), with("m/missing.obj", "")).unwrap();
+        let e = load_urdf_file(&dir.join("r.urdf")).unwrap_err().to_string();
+        assert!(e.contains("missing.obj"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -23,25 +23,35 @@ fn rgb(rgba: &[f64; 4]) -> [u8; 3] {
     [0, 1, 2].map(|k| (rgba[k].clamp(0.0, 1.0) * 255.0).round() as u8)
 }
 
-fn shape(s: &GeomShape) -> Shape {
-    match *s {
-        GeomShape::Box { half } => Shape::Box { half },
-        GeomShape::Cylinder {
-            radius,
-            half_length,
-        } => Shape::Cylinder {
-            radius,
-            half_length,
+/// The render shape and its offset in the geometry frame (a mesh draws as its bounding box;
+/// the URDF loader admits meshes as collision geometry only).
+fn shape(s: &GeomShape) -> (Shape, Isometry3<f64>) {
+    let here = Isometry3::identity();
+    (
+        match *s {
+            GeomShape::Box { half } => Shape::Box { half },
+            GeomShape::Cylinder {
+                radius,
+                half_length,
+            } => Shape::Cylinder {
+                radius,
+                half_length,
+            },
+            GeomShape::Capsule {
+                radius,
+                half_length,
+            } => Shape::Capsule {
+                radius,
+                half_length,
+            },
+            GeomShape::Sphere { radius } => Shape::Sphere { radius },
+            GeomShape::ConvexMesh { .. } => {
+                let (centre, half) = s.bounding_box();
+                return (Shape::Box { half }, at(centre.x, centre.y, centre.z));
+            }
         },
-        GeomShape::Capsule {
-            radius,
-            half_length,
-        } => Shape::Capsule {
-            radius,
-            half_length,
-        },
-        GeomShape::Sphere { radius } => Shape::Sphere { radius },
-    }
+        here,
+    )
 }
 
 fn at(x: f64, y: f64, z: f64) -> Isometry3<f64> {
@@ -102,9 +112,10 @@ pub fn static_primitives() -> Vec<Primitive> {
 pub fn push_robot(model: &RobotModel, kin: &Kinematics, out: &mut Vec<Primitive>) {
     for (i, link) in model.description().links.iter().enumerate() {
         for v in &link.visuals {
+            let (shape, offset) = shape(&v.shape);
             out.push(Primitive::new(
-                shape(&v.shape),
-                kin.pose(i) * v.origin,
+                shape,
+                kin.pose(i) * v.origin * offset,
                 rgb(&v.rgba),
             ));
         }

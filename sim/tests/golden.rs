@@ -15,26 +15,26 @@ use vtlift_sim::episode::{run_episode, RunOptions};
 use vtlift_sim::provenance::BEHAVIOUR_VERSION;
 
 /// The behaviour version the hashes below belong to.
-const GOLDEN_VERSION: u32 = 1;
+const GOLDEN_VERSION: u32 = 2;
 
 /// (backend, method, episode id) → trajectory hash, at [`GOLDEN_VERSION`].
 const GOLDEN: &[(&str, &str, &str, &str)] = &[
-    ("rapier", "script", "id_000", "1c3f24a38c01b8bf"),
-    ("rapier", "ffb", "id_000", "782f97d774699b1a"),
+    ("rapier", "script", "id_000", "5a0ff55cc51b24eb"),
+    ("rapier", "ffb", "id_000", "0d9bb40c20d65038"),
     (
         "rapier",
         "reactive-guard",
         "geometry_ood_000",
-        "73a49418a05e46bb",
+        "f7a33c3aae7f35fa",
     ),
     ("rapier", "ffb", "combined_ood_000", "25521c307033d987"),
-    ("mujoco", "script", "id_000", "0f5e5e1709bd4b1a"),
-    ("mujoco", "ffb", "id_000", "f9550b28b78d267d"),
+    ("mujoco", "script", "id_000", "ce692a9745317d16"),
+    ("mujoco", "ffb", "id_000", "46bf7c1c0f2ede9f"),
     (
         "mujoco",
         "reactive-guard",
         "geometry_ood_000",
-        "af210a813900d850",
+        "a046800f84bf4e1f",
     ),
     ("mujoco", "ffb", "combined_ood_000", "fc43f9a46b3b7885"),
 ];

@@ -148,7 +148,7 @@ fn bar(n: usize, on: bool, what: &str) -> ProgressBar {
     b
 }
 
-fn new_env(kind: BackendKind) -> std::result::Result<LiftEnv, String> {
+fn new_env(kind: impl Into<vtlift_sim::backend::Engine>) -> std::result::Result<LiftEnv, String> {
     LiftEnv::new(kind, true).map_err(|e| e.to_string())
 }
 

@@ -41,6 +41,8 @@ pub enum Partner {
 pub struct CubeContact {
     /// The other body.
     pub partner: Partner,
+    /// The collision class of the other geometry (tells a finger's pad from its hull).
+    pub geom: collision::Class,
     /// Contact point (m, world).
     pub point: Vector3<f64>,
     /// Unit direction of the normal force on the box (world).
@@ -84,6 +86,32 @@ impl BackendKind {
             BackendKind::Rapier => "rapier",
             BackendKind::Mujoco => "mujoco",
         }
+    }
+}
+
+/// An engine with its settings: what `--backend` and `--rapier-params` choose together.
+/// A bare [`BackendKind`] converts into one with the default rapier settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Engine {
+    /// Which engine.
+    pub kind: BackendKind,
+    /// rapier's solver and contact settings (unused by MuJoCo, whose scene is robosuite's).
+    pub rapier: rapier::RapierParams,
+}
+
+impl From<BackendKind> for Engine {
+    fn from(kind: BackendKind) -> Self {
+        Engine {
+            kind,
+            rapier: rapier::RapierParams::default(),
+        }
+    }
+}
+
+impl Engine {
+    /// The engine's name (`rapier` or `mujoco`).
+    pub fn name(&self) -> &'static str {
+        self.kind.name()
     }
 }
 
@@ -134,18 +162,22 @@ pub trait Backend: Send {
     fn finger_forces(&self) -> [f64; 2];
 }
 
-/// Creates a backend of the given kind for the built-in Panda.
-pub fn create(kind: BackendKind) -> Result<Box<dyn Backend>> {
-    create_with(kind, crate::assets::panda())
+/// Creates a backend of the given engine for the built-in Panda.
+pub fn create(engine: impl Into<Engine>) -> Result<Box<dyn Backend>> {
+    create_with(engine, crate::assets::panda())
 }
 
-/// Creates a backend of the given kind for a robot description.
+/// Creates a backend of the given engine for a robot description.
 pub fn create_with(
-    kind: BackendKind,
+    engine: impl Into<Engine>,
     robot: crate::robot::description::RobotDescription,
 ) -> Result<Box<dyn Backend>> {
-    match kind {
-        BackendKind::Rapier => Ok(Box::new(rapier::RapierBackend::new(robot)?)),
+    let engine = engine.into();
+    match engine.kind {
+        BackendKind::Rapier => Ok(Box::new(rapier::RapierBackend::with_params(
+            robot,
+            engine.rapier,
+        )?)),
         BackendKind::Mujoco => mujoco_backend(robot),
     }
 }

@@ -15,6 +15,10 @@
 //!
 //! The finger pads are compliant: each pad rides on its finger through a sprung prismatic dof
 //! along the closing axis (hidden from [`Backend::qpos`], see [`RapierParams::pad_stiffness`]).
+//! Collision shapes are the robot description's: box pads, and robosuite's finger and hand
+//! meshes as convex polyhedra (`ConvexPolyhedron` from the hull's points); each finger hull
+//! rides on its finger or its pad ([`HullMount`]). rapier has no torsional friction (MuJoCo's
+//! condim 4 on the finger hull): the hull–box contacts are Coulomb only.
 //!
 //! Contacts: Coulomb friction (the default "simplified" model never reports tangential
 //! impulses), impulses read from the solver manifolds after every 0.002 s step and divided by
@@ -24,15 +28,38 @@ use super::collision::{self, Class};
 use super::{Backend, CubeContact, Partner};
 use crate::condition::Condition;
 use crate::error::{check_finite, Result, SimError};
-use crate::robot::description::{JointKind, RobotDescription};
+use crate::robot::description::{GeomShape, JointKind, RobotDescription};
 use crate::robot::RobotModel;
 use crate::scene;
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 use rapier3d::utils::OrthonormalBasis;
 
+/// Which body carries a finger's collision hull in rapier.
+///
+/// In MuJoCo the hull is a soft contact on the finger (solref 0.02 s), 0.4 mm behind the pad
+/// face, so under a 20 N squeeze both sink in and the hull takes ~12 % (none at the study's
+/// 5–8 N, where the pads sink less than 0.4 mm). rapier has one global contact softness, so
+/// a rigid hull on the finger takes what the sprung pad passes on beyond 0.4 mm of travel
+/// (~60 % at 20 N, none below ~7 N); riding on the pad it keeps its place 0.4 mm behind the
+/// pad face and is met only when the box tilts or slides onto it. The calibration on the
+/// collection conditions chose `Finger` (96.9 % against 96.4 % outcome agreement,
+/// `sim/CALIBRATION.md`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HullMount {
+    /// On the finger body, as in robosuite.
+    Finger,
+    /// On the sprung pad body.
+    Pad,
+}
+
 /// Solver settings of the rapier backend; the defaults are what the study presets use.
+///
+/// As a file (`--rapier-params FILE`, JSON): any subset of the fields, the rest default;
+/// unknown fields are an error.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct RapierParams {
     /// Internal solver substeps per 0.002 s step (rapier `num_solver_iterations`; default 1:
     /// with the compliant pads 1 and 2 agree equally well with MuJoCo, and each substep
@@ -68,9 +95,76 @@ pub struct RapierParams {
     pub pad_stiffness: f64,
     /// Damping of the compliant pads (N s/m; default 300).
     pub pad_damping: f64,
-    /// Distance below which rapier builds (speculative) contact constraints (m; default 0.002,
-    /// rapier's 0.02 doubles the pad constraints with the finger bodies 3 mm behind them).
+    /// Distance below which rapier builds (speculative) contact constraints (m; default 0.002;
+    /// rapier's 0.02 adds a constraint for every finger-hull point near the box).
     pub prediction_distance: f64,
+    /// Which body carries each finger's collision hull (default `finger`, as robosuite).
+    pub hull_mount: HullMount,
+}
+
+impl RapierParams {
+    /// Parses a settings file (JSON; any subset of the fields) and checks every value, so a
+    /// bad file fails before anything runs. `origin` names it in errors.
+    pub fn from_json(text: &str, origin: &str) -> Result<Self> {
+        let p: RapierParams = serde_json::from_str(text).map_err(|e| SimError::Data {
+            origin: origin.into(),
+            message: format!("not a rapier settings file: {e}"),
+        })?;
+        p.check()?;
+        Ok(p)
+    }
+
+    /// Reads and checks a settings file.
+    pub fn from_file(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_json(&text, &path.display().to_string())
+    }
+
+    /// Every value in its valid range.
+    pub fn check(&self) -> Result<()> {
+        let bad = |name: &str, value: f64, why: &str| {
+            Err(SimError::InvalidParameter {
+                name: format!("rapier {name}"),
+                value,
+                why: why.into(),
+            })
+        };
+        for (name, v) in [
+            ("solver_iterations", self.solver_iterations),
+            ("pgs_iterations", self.pgs_iterations),
+        ] {
+            if !(1..=64).contains(&v) {
+                return bad(name, v as f64, "must be 1 to 64");
+            }
+        }
+        for (name, v) in [
+            ("contact_hz", self.contact_hz),
+            ("contact_damping_ratio", self.contact_damping_ratio),
+            ("static_contact_hz", self.static_contact_hz),
+            (
+                "static_contact_damping_ratio",
+                self.static_contact_damping_ratio,
+            ),
+            ("friction_loss_velocity", self.friction_loss_velocity),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(name, v, "must be positive and finite");
+            }
+        }
+        for (name, v) in [
+            ("pad_stiffness", self.pad_stiffness),
+            ("pad_damping", self.pad_damping),
+            ("prediction_distance", self.prediction_distance),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(name, v, "must be finite and not negative");
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for RapierParams {
@@ -87,6 +181,7 @@ impl Default for RapierParams {
             pad_stiffness: 17_500.0,
             pad_damping: 300.0,
             prediction_distance: 0.002,
+            hull_mount: HullMount::Finger,
         }
     }
 }
@@ -157,7 +252,7 @@ struct World {
     cube: RigidBodyHandle,
     cube_collider: ColliderHandle,
     /// Partner of every collider, indexed by the collider handle's index.
-    partners: Vec<(ColliderHandle, Partner)>,
+    partners: Vec<(ColliderHandle, Partner, Class)>,
     torques: [f64; 7],
     targets: [f64; 2],
     forces: [f64; 2],
@@ -285,7 +380,7 @@ impl RapierBackend {
             table,
             &mut pw.bodies,
         );
-        partners.push((h, Partner::Table));
+        partners.push((h, Partner::Table, Class::Table));
         let floor = pw
             .bodies
             .insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)));
@@ -295,7 +390,7 @@ impl RapierBackend {
             floor,
             &mut pw.bodies,
         );
-        partners.push((h, Partner::Floor));
+        partners.push((h, Partner::Floor, Class::Floor));
 
         // The box.
         let inertia = scene::box_inertia(cond.mass, cond.half_size);
@@ -393,66 +488,79 @@ impl RapierBackend {
             let handle = pw.bodies.insert(builder.pose(pose(frame)));
             handles[g] = Some(handle);
             robot_bodies.push(handle);
-            for i in 0..n {
-                if group[i] != g {
-                    continue;
-                }
-                let link = &desc.links[i];
-                let class = collision::link_class(&link.name);
-                let partner = match class {
-                    Class::Finger1 => Partner::Finger(0),
-                    Class::Finger2 => Partner::Finger(1),
-                    Class::Hand => Partner::Hand,
-                    _ => Partner::Other,
-                };
-                let friction = if matches!(class, Class::Finger1 | Class::Finger2) {
-                    cond.friction
-                } else {
-                    link.material.friction[0]
-                };
-                let rel = frame.inverse() * kin.pose(i);
-                for geom in &link.collisions {
-                    if class == Class::Arm {
-                        continue;
+        }
+
+        // Collision geometry. A finger hull rides on its finger, or with
+        // `HullMount::Pad` on the sprung pad body (see `RapierParams::hull_mount`).
+        let pad_group = |k: usize| {
+            desc.link_index(scene::PAD_LINKS[k])
+                .map(|l| group[l])
+                .filter(|_| self.params.pad_stiffness > 0.0)
+        };
+        for (i, link) in desc.links.iter().enumerate() {
+            let class = collision::link_class(&link.name);
+            if class == Class::Arm {
+                continue;
+            }
+            let partner = match class.finger() {
+                Some(k) => Partner::Finger(k),
+                None if class == Class::Hand => Partner::Hand,
+                None => Partner::Other,
+            };
+            let friction = if class.finger().is_some() {
+                cond.friction
+            } else {
+                link.material.friction[0]
+            };
+            let hull = matches!(class, Class::Hull1 | Class::Hull2);
+            let carrier = match (hull, self.params.hull_mount, class.finger()) {
+                (true, HullMount::Pad, Some(k)) => pad_group(k as usize).unwrap_or(group[i]),
+                _ => group[i],
+            };
+            let handle = handles[carrier].expect("every group has a body");
+            let rel = kin.pose(carrier).inverse() * kin.pose(i);
+            for geom in &link.collisions {
+                let local = pose(&(rel * geom.origin));
+                let builder = match &geom.shape {
+                    GeomShape::Box { half } => {
+                        ColliderBuilder::cuboid(half.x as f32, half.y as f32, half.z as f32)
+                            .position(local)
                     }
-                    let shape = match &geom.shape {
-                        crate::robot::description::GeomShape::Box { half } => {
-                            ColliderBuilder::cuboid(half.x as f32, half.y as f32, half.z as f32)
-                        }
-                        crate::robot::description::GeomShape::Cylinder {
-                            radius,
-                            half_length,
-                        } => {
-                            // rapier cylinders run along y; rotate to our z convention.
-                            ColliderBuilder::cylinder(*half_length as f32, *radius as f32)
-                                .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
-                        }
-                        crate::robot::description::GeomShape::Capsule {
-                            radius,
-                            half_length,
-                        } => ColliderBuilder::capsule_z(*half_length as f32, *radius as f32),
-                        crate::robot::description::GeomShape::Sphere { radius } => {
-                            ColliderBuilder::ball(*radius as f32)
-                        }
-                    };
-                    let local = rel * geom.origin;
-                    let builder = material(shape, friction).collision_groups(groups(class));
-                    let builder = if matches!(
-                        geom.shape,
-                        crate::robot::description::GeomShape::Cylinder { .. }
-                    ) {
-                        // Compose the cylinder's axis rotation with the geometry pose.
-                        let p = pose(&local);
+                    GeomShape::Cylinder {
+                        radius,
+                        half_length,
+                    } => {
+                        // rapier cylinders run along y; compose the turn to our z convention.
                         let r = Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2);
-                        builder.position(Pose::from_parts(p.translation, p.rotation * r))
-                    } else {
-                        builder.position(pose(&local))
-                    };
-                    let h = pw
-                        .colliders
-                        .insert_with_parent(builder, handle, &mut pw.bodies);
-                    partners.push((h, partner));
-                }
+                        ColliderBuilder::cylinder(*half_length as f32, *radius as f32)
+                            .position(Pose::from_parts(local.translation, local.rotation * r))
+                    }
+                    GeomShape::Capsule {
+                        radius,
+                        half_length,
+                    } => ColliderBuilder::capsule_z(*half_length as f32, *radius as f32)
+                        .position(local),
+                    GeomShape::Sphere { radius } => {
+                        ColliderBuilder::ball(*radius as f32).position(local)
+                    }
+                    GeomShape::ConvexMesh { vertices, file } => {
+                        let pts: Vec<Vector> = vertices.iter().map(v3).collect();
+                        ColliderBuilder::convex_hull(&pts)
+                            .ok_or_else(|| SimError::UrdfInvalid {
+                                origin: desc.name.clone(),
+                                message: format!(
+                                    "link `{}`: mesh `{file}` has no convex hull in rapier",
+                                    link.name
+                                ),
+                            })?
+                            .position(local)
+                    }
+                };
+                let builder = material(builder, friction).collision_groups(groups(class));
+                let h = pw
+                    .colliders
+                    .insert_with_parent(builder, handle, &mut pw.bodies);
+                partners.push((h, partner, class));
             }
         }
 
@@ -759,12 +867,12 @@ impl Backend for RapierBackend {
             } else {
                 (pair.collider1, -1.0)
             };
-            let partner = w
+            let (partner, geom) = w
                 .partners
                 .iter()
-                .find(|(h, _)| *h == other)
-                .map(|(_, p)| *p)
-                .unwrap_or(Partner::Other);
+                .find(|(h, _, _)| *h == other)
+                .map(|(_, p, c)| (*p, *c))
+                .unwrap_or((Partner::Other, Class::Arm));
             for m in pair.solver_manifolds() {
                 // Force on collider 1 points along −normal; tangents as rapier's solver builds them.
                 let dir1 = -m.data.normal;
@@ -787,6 +895,7 @@ impl Backend for RapierBackend {
                     let (p1, p2) = m.data.solver_contact_world_points(sc, &w.pw.bodies);
                     out.push(CubeContact {
                         partner,
+                        geom,
                         point: (nv3(p1) + nv3(p2)) * 0.5,
                         normal,
                         normal_force: lam * inv_dt,
@@ -799,5 +908,32 @@ impl Backend for RapierBackend {
 
     fn finger_forces(&self) -> [f64; 2] {
         self.world().forces
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_files_default_the_rest_and_name_bad_values() {
+        let p = RapierParams::from_json(r#"{"pad_damping": 150, "hull_mount": "finger"}"#, "f")
+            .unwrap();
+        assert_eq!(p.pad_damping, 150.0);
+        assert_eq!(p.hull_mount, HullMount::Finger);
+        assert_eq!(p.contact_hz, RapierParams::default().contact_hz);
+        let e = RapierParams::from_json(r#"{"pad_dampng": 1}"#, "f.json").unwrap_err();
+        assert!(
+            e.to_string().contains("f.json") && e.to_string().contains("pad_dampng"),
+            "{e}"
+        );
+        let e = RapierParams::from_json(r#"{"contact_hz": -3}"#, "f").unwrap_err();
+        assert!(e.to_string().contains("rapier contact_hz"), "{e}");
+        let e = RapierParams::from_json(r#"{"hull_mount": "hand"}"#, "f").unwrap_err();
+        assert!(e.to_string().contains("hand"), "{e}");
+        // Round trip: a written file reads back equal.
+        let d = RapierParams::default();
+        let back = RapierParams::from_json(&serde_json::to_string(&d).unwrap(), "d").unwrap();
+        assert_eq!(back, d);
     }
 }

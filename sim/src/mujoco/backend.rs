@@ -30,7 +30,7 @@ struct Model {
     actuators: [usize; 2],
     cube_geom: usize,
     /// Partner of each geom id.
-    partners: Vec<Partner>,
+    partners: Vec<(Partner, collision::Class)>,
 }
 
 /// The MuJoCo backend.
@@ -105,18 +105,21 @@ impl MujocoBackend {
             )?,
         ];
         let cube_geom = id(&sim, ObjKind::Geom, mjcf::CUBE_GEOM)?;
-        let mut partners = vec![Partner::Other; sim.ngeom()];
-        partners[id(&sim, ObjKind::Geom, mjcf::TABLE_GEOM)?] = Partner::Table;
-        partners[id(&sim, ObjKind::Geom, mjcf::FLOOR_GEOM)?] = Partner::Floor;
+        let mut partners = vec![(Partner::Other, collision::Class::Arm); sim.ngeom()];
+        partners[id(&sim, ObjKind::Geom, mjcf::TABLE_GEOM)?] =
+            (Partner::Table, collision::Class::Table);
+        partners[id(&sim, ObjKind::Geom, mjcf::FLOOR_GEOM)?] =
+            (Partner::Floor, collision::Class::Floor);
         for link in &self.robot.links {
-            let p = match collision::link_class(&link.name) {
-                collision::Class::Finger1 => Partner::Finger(0),
-                collision::Class::Finger2 => Partner::Finger(1),
-                collision::Class::Hand => Partner::Hand,
-                _ => continue,
+            let class = collision::link_class(&link.name);
+            let p = match class.finger() {
+                Some(k) => Partner::Finger(k),
+                None if class == collision::Class::Hand => Partner::Hand,
+                None => continue,
             };
             for k in 0..link.collisions.len() {
-                partners[id(&sim, ObjKind::Geom, &mjcf::link_geom_name(&link.name, k))?] = p;
+                partners[id(&sim, ObjKind::Geom, &mjcf::link_geom_name(&link.name, k))?] =
+                    (p, class);
             }
         }
         let q0 = scene::reset_qpos();
@@ -275,8 +278,14 @@ impl Backend for MujocoBackend {
             };
             let f = c.world_force_on_geom1();
             let normal = Vector3::new(c.frame[0], c.frame[1], c.frame[2]) * s;
+            let (partner, geom) = m
+                .partners
+                .get(other)
+                .copied()
+                .unwrap_or((Partner::Other, collision::Class::Arm));
             out.push(CubeContact {
-                partner: m.partners.get(other).copied().unwrap_or(Partner::Other),
+                partner,
+                geom,
                 point: Vector3::from(c.pos),
                 normal,
                 normal_force: c.force[0].abs(),

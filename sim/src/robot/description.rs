@@ -1,11 +1,11 @@
 //! An engine-independent description of an articulated robot: links, joints, inertials,
-//! primitive geometry and the dynamics fields MuJoCo has and URDF lacks.
+//! geometry (primitives and convex meshes) and the dynamics fields MuJoCo has and URDF lacks.
 //!
 //! Built from a URDF by [`crate::urdf`]; consumed by the robot model (kinematics and
 //! dynamics), the rapier and MuJoCo backends and the renderer, so all of them see one robot.
 use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
 
-/// A primitive shape in its own frame. Cylinders and capsules run along local z.
+/// A shape in its own frame: a primitive or a convex mesh. Cylinders and capsules run along local z.
 #[derive(Clone, Debug, PartialEq)]
 pub enum GeomShape {
     /// Box with half extents (m).
@@ -32,6 +32,46 @@ pub enum GeomShape {
         /// Radius (m).
         radius: f64,
     },
+    /// A convex polyhedron: the convex hull of a mesh file's vertices (collision only).
+    ConvexMesh {
+        /// The hull's vertices in the geometry frame (m).
+        vertices: Vec<Vector3<f64>>,
+        /// The mesh file as the URDF names it.
+        file: String,
+    },
+}
+
+impl GeomShape {
+    /// The axis-aligned bounding box in the shape's frame as `(centre, half extents)` (m).
+    pub fn bounding_box(&self) -> (Vector3<f64>, Vector3<f64>) {
+        match self {
+            GeomShape::Box { half } => (Vector3::zeros(), *half),
+            GeomShape::Cylinder {
+                radius,
+                half_length,
+            } => (
+                Vector3::zeros(),
+                Vector3::new(*radius, *radius, *half_length),
+            ),
+            GeomShape::Capsule {
+                radius,
+                half_length,
+            } => (
+                Vector3::zeros(),
+                Vector3::new(*radius, *radius, half_length + radius),
+            ),
+            GeomShape::Sphere { radius } => (Vector3::zeros(), Vector3::repeat(*radius)),
+            GeomShape::ConvexMesh { vertices, .. } => {
+                let lo = vertices
+                    .iter()
+                    .fold(Vector3::repeat(f64::INFINITY), |a, v| a.inf(v));
+                let hi = vertices
+                    .iter()
+                    .fold(Vector3::repeat(f64::NEG_INFINITY), |a, v| a.sup(v));
+                ((lo + hi) / 2.0, (hi - lo) / 2.0)
+            }
+        }
+    }
 }
 
 /// One visual or collision geometry attached to a link.
