@@ -7,21 +7,27 @@
 # stopped by PID at the end.
 #
 # Usage: bash scripts/slurm_check.sh VTLIFT_BINARY REFERENCE_RUN_DIR [PRESET]
-#   REFERENCE_RUN_DIR: the output of `vtlift reproduce --preset PRESET --out DIR`.
+#   REFERENCE_RUN_DIR: the output of `vtlift reproduce --preset PRESET --out DIR` on all cores.
+# The Slurm runs write into that same path (the reference is moved aside meanwhile and put
+# back at the end) with as many threads per task: the model sidecars record the data folder
+# and the thread count (the weights themselves are the same for any thread count).
 # Needs root and Debian's slurm-wlm and munge (CI installs them).
 set -euo pipefail
 
 bin="$(realpath "$1")"
-ref="$(realpath "$2")"
+run="$(realpath "$2")"
 preset="${3:-smoke}"
 log() { echo "slurm_check: $*" >&2; }
 
 work="$(mktemp -d /tmp/vtlift-slurm.XXXXXX)"
+ref="$work/single-machine"
+mv "$run" "$ref"
 pids=()
 stop() {
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
   sleep 1
   for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null || true; done
+  rm -rf "$run" && mv "$ref" "$run"
 }
 trap stop EXIT
 
@@ -100,29 +106,36 @@ compare() { # $1 run dir
   log "$n files identical to the single-machine run"
 }
 
-"$bin" plan --preset "$preset" --engine slurm --out "$work/plan" --shards 3 --cpus 1
+plan() { # $1 plan dir
+  "$bin" plan --preset "$preset" --engine slurm --out "$1" --run-dir "$run" --shards 3 --cpus "$cpus"
+}
+plan "$work/plan"
 mapfile -t ids < <(submit "$work/plan")
 log "submitted ${ids[*]}"
 wait_jobs "${ids[@]}"
-[ -f "$work/plan/run/summary.md" ] || { log "the merge job wrote no summary"; tail -n 30 "$work"/plan/logs/* >&2; exit 1; }
-compare "$work/plan/run"
+[ -f "$run/summary.md" ] || { log "the merge job wrote no summary"; tail -n 30 "$work"/plan/logs/* >&2; exit 1; }
+compare "$run"
 
 # --- kill one array task mid-run, resubmit, compare again ------------------------------
-"$bin" plan --preset "$preset" --engine slurm --out "$work/plan2" --shards 3 --cpus 1 >/dev/null
+rm -rf "$run"
+plan "$work/plan2" >/dev/null
 mapfile -t ids < <(submit "$work/plan2")
-wm="${ids[1]}"  # the world-models array
-for _ in $(seq 600); do
-  squeue -h -j "$wm" -t R -o %i 2>/dev/null | grep -q "${wm}_1" && break
-  sleep 0.5
+# Kill the first array task seen running (SIGKILL, as a node failure would), trying each
+# array in turn: smoke units take seconds, so a task may finish before the signal lands.
+killed=""
+for _ in $(seq 2400); do
+  task="$(squeue -h -t R -r -o %i 2>/dev/null | grep _ | head -n 1 || true)"
+  if [ -n "$task" ] && scancel --signal=KILL "$task" 2>/dev/null; then killed="$task"; break; fi
+  sleep 0.1
 done
-sleep 2
-scancel "${wm}_1"
-log "killed task ${wm}_1 while it ran; its dependants can never start: cancelling them"
+[ -n "$killed" ] || { log "no array task was caught running"; exit 1; }
+log "killed task $killed while it ran; its dependants can never start: cancelling them"
 scancel "${ids[@]}" 2>/dev/null || true
 wait_jobs "${ids[@]}"
+[ ! -f "$run/summary.md" ] || { log "the killed run still merged"; exit 1; }
 mapfile -t ids < <(submit "$work/plan2")
 log "resubmitted ${ids[*]}"
 wait_jobs "${ids[@]}"
-[ -f "$work/plan2/run/summary.md" ] || { log "the resubmitted merge wrote no summary"; tail -n 30 "$work"/plan2/logs/* >&2; exit 1; }
-compare "$work/plan2/run"
+[ -f "$run/summary.md" ] || { log "the resubmitted merge wrote no summary"; tail -n 30 "$work"/plan2/logs/* >&2; exit 1; }
+compare "$run"
 log "pass"

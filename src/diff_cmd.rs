@@ -69,7 +69,7 @@ pub struct CalibrateArgs {
     /// Comma-separated fixed controllers to run on every condition.
     #[arg(long, default_value = "script,ffb")]
     pub methods: String,
-    /// The sweep, JSON: {"base": {...}, "vary": {"FIELD": [values], ...}} over the fields of
+    /// The sweep, JSON: `{"base": {...}, "vary": {"FIELD": [VALUES], ...}}` over the fields of
     /// the rapier settings (see `sim/calibration/grid.json`).
     #[arg(long, value_name = "FILE")]
     pub grid: PathBuf,

@@ -676,41 +676,39 @@ fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
                 if !c.owns(k) {
                     continue;
                 }
-                {
-                    let dir = |stage: &str| c.models().join(format!("wm-{stage}-{m}-s{s}"));
-                    let (bc, rl) = (dir("bc"), dir("rl"));
-                    let mode = match (c.unit_done(ACTORS, &bc), c.unit_done(ACTORS, &rl)) {
-                        (true, true) => {
-                            c.unit_finished(ACTORS, &bc)?;
-                            c.unit_finished(ACTORS, &rl)?;
-                            n.1 += 2;
-                            continue;
-                        }
-                        (true, false) => {
-                            n.1 += 1;
-                            n.0 += 1;
-                            "rl"
-                        }
-                        _ => {
-                            n.0 += 2;
-                            "both"
-                        }
-                    };
-                    crate::train_actor::run(crate::train_actor::ActorArgs {
-                        wm: c.models().join(format!("wm-{m}-s{s}")),
-                        mode: mode.into(),
-                        seed: s,
-                        data: c.data(),
-                        out: c.models(),
-                        bc: None,
-                        preset: lp.into(),
-                        threads: c.threads,
-                        profile_updates: None,
-                        quiet: c.quiet,
-                    })?;
-                    c.unit_finished(ACTORS, &bc)?;
-                    c.unit_finished(ACTORS, &rl)?;
-                }
+                let dir = |stage: &str| c.models().join(format!("wm-{stage}-{m}-s{s}"));
+                let (bc, rl) = (dir("bc"), dir("rl"));
+                let mode = match (c.unit_done(ACTORS, &bc), c.unit_done(ACTORS, &rl)) {
+                    (true, true) => {
+                        c.unit_finished(ACTORS, &bc)?;
+                        c.unit_finished(ACTORS, &rl)?;
+                        n.1 += 2;
+                        continue;
+                    }
+                    (true, false) => {
+                        n.1 += 1;
+                        n.0 += 1;
+                        "rl"
+                    }
+                    _ => {
+                        n.0 += 2;
+                        "both"
+                    }
+                };
+                crate::train_actor::run(crate::train_actor::ActorArgs {
+                    wm: c.models().join(format!("wm-{m}-s{s}")),
+                    mode: mode.into(),
+                    seed: s,
+                    data: c.data(),
+                    out: c.models(),
+                    bc: None,
+                    preset: lp.into(),
+                    threads: c.threads,
+                    profile_updates: None,
+                    quiet: c.quiet,
+                })?;
+                c.unit_finished(ACTORS, &bc)?;
+                c.unit_finished(ACTORS, &rl)?;
             }
             Ok(n)
         },
@@ -726,33 +724,30 @@ fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
                 if !c.owns(k) {
                     continue;
                 }
-                {
-                    let dirs =
-                        ["bc", "iql"].map(|algo| c.models().join(format!("{algo}-{m}-s{s}")));
-                    if dirs.iter().all(|d| c.unit_done(REACTIVE, d)) {
-                        for d in &dirs {
-                            c.unit_finished(REACTIVE, d)?;
-                        }
-                        n.1 += 2;
-                        continue;
-                    }
-                    crate::train_reactive::run(crate::train_reactive::ReactiveArgs {
-                        modality: m.into(),
-                        seed: s,
-                        data: c.data(),
-                        out: c.models(),
-                        preset: lp.into(),
-                        threads: c.threads,
-                        bc_updates: None,
-                        iql_updates: None,
-                        batch: None,
-                        quiet: c.quiet,
-                    })?;
+                let dirs = ["bc", "iql"].map(|algo| c.models().join(format!("{algo}-{m}-s{s}")));
+                if dirs.iter().all(|d| c.unit_done(REACTIVE, d)) {
                     for d in &dirs {
                         c.unit_finished(REACTIVE, d)?;
                     }
-                    n.0 += 2;
+                    n.1 += 2;
+                    continue;
                 }
+                crate::train_reactive::run(crate::train_reactive::ReactiveArgs {
+                    modality: m.into(),
+                    seed: s,
+                    data: c.data(),
+                    out: c.models(),
+                    preset: lp.into(),
+                    threads: c.threads,
+                    bc_updates: None,
+                    iql_updates: None,
+                    batch: None,
+                    quiet: c.quiet,
+                })?;
+                for d in &dirs {
+                    c.unit_finished(REACTIVE, d)?;
+                }
+                n.0 += 2;
             }
             Ok(n)
         },

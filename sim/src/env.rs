@@ -106,7 +106,7 @@ pub struct LiftEnv {
 }
 
 impl LiftEnv {
-    /// An environment on `backend` (a [`BackendKind`] or an [`Engine`](crate::backend::Engine)
+    /// An environment on `backend` (a [`BackendKind`](crate::backend::BackendKind) or an [`Engine`](crate::backend::Engine)
     /// with settings); `render` turns the camera on.
     pub fn new(backend: impl Into<crate::backend::Engine>, render: bool) -> Result<Self> {
         Ok(Self::with_sim(Sim::new(backend)?, render))

@@ -47,7 +47,7 @@ pub struct Sim {
 }
 
 impl Sim {
-    /// A simulator on the given engine (a [`BackendKind`] or an [`Engine`] with settings)
+    /// A simulator on the given engine (a [`BackendKind`](crate::backend::BackendKind) or an [`Engine`] with settings)
     /// with the built-in Panda.
     pub fn new(engine: impl Into<Engine>) -> Result<Self> {
         let robot = crate::assets::panda();
