@@ -23,6 +23,10 @@ pub struct BranchesArgs {
     /// Comma-separated prefix lengths (branch steps).
     #[arg(long, default_value = "44,78,112")]
     pub prefixes: String,
+    /// Execute only shard I of N of the conditions (`slurm`: the array task's) into
+    /// `OUT/units/`; rerun without it to merge, score and plot.
+    #[arg(long, value_name = "I/N", value_parser = crate::args::shard)]
+    pub shard: Option<vtlift_eval::runner::Shard>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -45,9 +49,21 @@ pub fn run(a: BranchesArgs) -> Result<()> {
         prefixes,
         threads: a.threads,
         progress: !a.quiet,
+        units: Some(a.out.join("units")),
+        shard: a.shard,
         ..ExecConfig::default()
     };
     let t0 = std::time::Instant::now();
+    if let Some(s) = a.shard {
+        let data = branches::execute_all(&conditions, &cfg)?;
+        eprintln!(
+            "shard {s}: {} branches on {} conditions in {:.1} s; run without --shard to merge",
+            data.branches.len(),
+            data.conditions.len(),
+            t0.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
     let summary = branches::run_branches(&conditions, &cfg, &predictors, &a.out)?;
     eprintln!(
         "{} branches ({} distinct) on {} conditions in {:.1} s; outputs in {}",

@@ -46,6 +46,10 @@ pub struct StressArgs {
     /// Recompute stored records this run would not reproduce instead of stopping.
     #[arg(long)]
     pub replace: bool,
+    /// Run only shard I of N of the clean and stressed executions and write their records
+    /// (`slurm`: the array task's); rerun without it to merge and tabulate.
+    #[arg(long, value_name = "I/N", value_parser = crate::args::shard)]
+    pub shard: Option<vtlift_eval::runner::Shard>,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -104,9 +108,18 @@ pub fn run(a: StressArgs) -> Result<()> {
         progress: !a.quiet,
         resamples: a.resamples,
         replace: a.replace,
+        shard: a.shard,
         ..StressConfig::study(backend, out)
     };
     let t0 = std::time::Instant::now();
+    if let Some(s) = a.shard {
+        let n = stress::run::run_shard(&methods, &conds, &bank, &cfg)?;
+        eprintln!(
+            "shard {s}: {n} clean + {n} stressed executions in {:.1} s; run without --shard to merge and tabulate",
+            t0.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
     let summary = stress::run_experiment(&methods, &conds, &bank, &cfg)?;
     eprintln!(
         "{} clean + {} stressed executions in {:.1} s; tables and summary.json in {}",

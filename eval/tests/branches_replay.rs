@@ -172,3 +172,37 @@ fn one_condition_one_prefix_executes_nine_branches_deterministically() {
     .unwrap();
     assert_eq!(a.branches, b.branches);
 }
+
+#[test]
+fn branch_shards_through_unit_files_merge_to_the_in_memory_run() {
+    let conds = &study_branch_conditions()[..3];
+    let cfg = ExecConfig {
+        prefixes: vec![44],
+        threads: 2,
+        ..ExecConfig::default()
+    };
+    let whole = execute_all(conds, &cfg).unwrap();
+    let units = std::env::temp_dir().join(format!("vtlift-branch-units-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&units);
+    let sharded = |i| ExecConfig {
+        units: Some(units.clone()),
+        shard: Some(vtlift_eval::runner::Shard::new(i, 2).unwrap()),
+        ..cfg.clone()
+    };
+    let part = execute_all(conds, &sharded(1)).unwrap();
+    assert_eq!((part.conditions.len(), part.branches.len()), (1, 9));
+    execute_all(conds, &sharded(0)).unwrap();
+    // Every condition now comes from its unit file; the merge equals the in-memory run.
+    let merged = execute_all(
+        conds,
+        &ExecConfig {
+            units: Some(units.clone()),
+            ..cfg.clone()
+        },
+    )
+    .unwrap();
+    assert_eq!(merged.branches, whole.branches);
+    let json = |d: &vtlift_eval::branches::BranchData| serde_json::to_string(&d.states).unwrap();
+    assert_eq!(json(&merged), json(&whole));
+    std::fs::remove_dir_all(&units).unwrap();
+}

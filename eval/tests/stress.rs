@@ -319,3 +319,37 @@ fn unavailable_methods_are_listed_together() {
         assert!(!missing.contains(&"ffb".to_string()));
     }
 }
+
+#[test]
+fn stress_shards_merge_to_the_tables_of_one_run() {
+    let conds = id_conditions(2);
+    let ms = fixed_methods();
+    let bank = constant_bank(0.5);
+    let at = |out: &std::path::Path, shard| StressConfig {
+        threads: 2,
+        shard,
+        ..StressConfig::study(BackendKind::Rapier, out)
+    };
+    let one = scratch("shard-one");
+    stress::run_experiment(&ms, &conds, &bank, &at(&one, None)).unwrap();
+    let out = scratch("shard-merged");
+    let mut n = 0;
+    for i in [2, 0, 1] {
+        let s = Some(vtlift_eval::runner::Shard::new(i, 3).unwrap());
+        n += stress::run::run_shard(&ms, &conds, &bank, &at(&out, s)).unwrap();
+    }
+    assert_eq!(n, 4, "the shards cover the 4 executions once");
+    assert!(!out.join("summary.json").exists() && !out.join("clean/episodes.jsonl").exists());
+    stress::run_experiment(&ms, &conds, &bank, &at(&out, None)).unwrap();
+    for f in [
+        "clean/episodes.jsonl",
+        "stress/episodes.jsonl",
+        "summary.json",
+    ] {
+        assert_eq!(
+            std::fs::read(one.join(f)).unwrap(),
+            std::fs::read(out.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}

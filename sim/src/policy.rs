@@ -11,7 +11,7 @@ use crate::protocol::{FFB_TARGET_N, FORCE_BUDGET_N};
 use std::collections::VecDeque;
 
 /// One frame of a policy's history.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Frame {
     /// 64 × 64 × 3 image, row 0 on top (present when the policy needs RGB).
     pub rgb: Option<Vec<u8>>,

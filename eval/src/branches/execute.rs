@@ -30,6 +30,13 @@ pub struct ExecConfig {
     pub tolerance: f64,
     /// Show a progress bar.
     pub progress: bool,
+    /// Keep each condition's states and branches as a unit file in this folder, reused
+    /// while its key (behaviour version, engine, physics, condition, prefixes, tolerance)
+    /// matches; `None`: compute everything in memory.
+    pub units: Option<std::path::PathBuf>,
+    /// Execute only this shard's conditions (needs `units`); [`execute_all`] then returns
+    /// just those.
+    pub shard: Option<crate::runner::Shard>,
 }
 
 impl Default for ExecConfig {
@@ -40,12 +47,14 @@ impl Default for ExecConfig {
             backend: BackendKind::Rapier,
             tolerance: REPLAY_TOLERANCE,
             progress: false,
+            units: None,
+            shard: None,
         }
     }
 }
 
 /// One prefix state: a condition after `prefix` common actions, and its candidate grid.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct BranchState {
     /// Index of the condition (environment) in the run's condition list.
     pub env: usize,
@@ -75,7 +84,7 @@ impl BranchState {
 }
 
 /// What one executed branch produced: the five observations after its actions.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ExecutedBranch {
     /// Index of its state in [`BranchData::states`].
     pub state: usize,
@@ -226,8 +235,121 @@ pub fn execute_branch(
     Ok(out)
 }
 
-/// Runs the references and all `conditions × prefixes × 9` branches.
+/// One condition's share of [`BranchData`], as stored in a unit file (state indices local).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Unit {
+    key: String,
+    states: Vec<BranchState>,
+    branches: Vec<ExecutedBranch>,
+}
+
+fn unit_key(c: &Condition, cfg: &ExecConfig, physics: &str) -> String {
+    let text = format!(
+        "{}\n{}\n{physics}\n{}\n{:?}\n{:?}",
+        vtlift_sim::provenance::BEHAVIOUR_VERSION,
+        cfg.backend.name(),
+        serde_json::to_string(c).expect("conditions serialise"),
+        cfg.prefixes,
+        cfg.tolerance
+    );
+    vtlift_files::sha256_hex(text.as_bytes())
+}
+
+/// Runs the references and all `conditions × prefixes × 9` branches; with `cfg.units`,
+/// per condition through its unit file (reused when its key matches, written otherwise),
+/// and with `cfg.shard` only that shard's conditions. The result is the same whichever
+/// conditions came from unit files: every branch is computed from its own reset.
 pub fn execute_all(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchData> {
+    let Some(dir) = &cfg.units else {
+        if cfg.shard.is_some() {
+            return Err(BranchError::Config("a shard needs a units folder".into()));
+        }
+        return execute_fresh(conditions, cfg);
+    };
+    let physics = vtlift_sim::Sim::new(cfg.backend)
+        .map_err(|e| BranchError::Config(e.to_string()))?
+        .physics_sha256();
+    let path = |c: &Condition| dir.join(format!("{}.json", c.episode_id));
+    let keys: Vec<String> = conditions
+        .iter()
+        .map(|c| unit_key(c, cfg, &physics))
+        .collect();
+    let mut units: Vec<Option<Unit>> = conditions
+        .iter()
+        .zip(&keys)
+        .map(|(c, k)| {
+            std::fs::read_to_string(path(c))
+                .ok()
+                .and_then(|t| serde_json::from_str::<Unit>(&t).ok())
+                .filter(|u| &u.key == k)
+        })
+        .collect();
+    let todo: Vec<usize> = (0..conditions.len())
+        .filter(|&i| units[i].is_none() && crate::runner::owns(cfg.shard, i))
+        .collect();
+    if !todo.is_empty() {
+        let subset: Vec<Condition> = todo.iter().map(|&i| conditions[i].clone()).collect();
+        let fresh = execute_fresh(&subset, cfg)?;
+        for (j, &i) in todo.iter().enumerate() {
+            let local: Vec<usize> = (0..fresh.states.len())
+                .filter(|&s| fresh.states[s].env == j)
+                .collect();
+            let states = local
+                .iter()
+                .map(|&s| BranchState {
+                    env: 0,
+                    ..fresh.states[s].clone()
+                })
+                .collect();
+            let branches = fresh
+                .branches
+                .iter()
+                .filter_map(|b| {
+                    local
+                        .iter()
+                        .position(|&s| s == b.state)
+                        .map(|k| ExecutedBranch {
+                            state: k,
+                            ..b.clone()
+                        })
+                })
+                .collect();
+            let u = Unit {
+                key: keys[i].clone(),
+                states,
+                branches,
+            };
+            let text = serde_json::to_string(&u).expect("units serialise");
+            vtlift_files::write_atomic(path(&conditions[i]), text.as_bytes())
+                .map_err(|e| BranchError::Config(e.to_string()))?;
+            units[i] = Some(u);
+        }
+    }
+    // Assemble in condition order: env = condition index, state indices made global.
+    let mut data = BranchData {
+        conditions: Vec::new(),
+        states: Vec::new(),
+        branches: Vec::new(),
+    };
+    for (i, u) in units.into_iter().enumerate() {
+        let Some(u) = u else { continue };
+        let (env, base) = (data.conditions.len(), data.states.len());
+        data.conditions.push(conditions[i].clone());
+        data.states
+            .extend(u.states.into_iter().map(|s| BranchState { env, ..s }));
+        data.branches
+            .extend(u.branches.into_iter().map(|b| ExecutedBranch {
+                state: base + b.state,
+                ..b
+            }));
+    }
+    if cfg.shard.is_none() && data.conditions.len() != conditions.len() {
+        return Err(BranchError::Config("a condition's unit is missing".into()));
+    }
+    Ok(data)
+}
+
+fn execute_fresh(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchData> {
     if conditions.is_empty() {
         return Err(BranchError::Config("no conditions".into()));
     }

@@ -103,6 +103,8 @@ pub struct StressConfig {
     pub bootstrap_seed: u64,
     /// Recompute stored records of another provenance instead of refusing them.
     pub replace: bool,
+    /// Run only this shard's clean and stressed executions ([`run_shard`]).
+    pub shard: Option<crate::runner::Shard>,
 }
 
 impl StressConfig {
@@ -116,6 +118,7 @@ impl StressConfig {
             resamples: crate::stats::STUDY_RESAMPLES,
             bootstrap_seed: crate::stats::STUDY_BOOTSTRAP_SEED,
             replace: false,
+            shard: None,
         }
     }
 
@@ -124,6 +127,7 @@ impl StressConfig {
             threads: self.threads,
             progress: self.progress,
             replace: self.replace,
+            shard: self.shard,
             ..RunConfig::new(self.backend, self.out_dir.join(sub))
         }
     }
@@ -283,6 +287,49 @@ pub fn run_experiment(
     bank: &ResidualBank,
     cfg: &StressConfig,
 ) -> Result<super::StressSummary, StressError> {
+    let (clean, stress, stats) = run_records(methods, conditions, bank, &cfg.clone_unsharded())?;
+    let summary = super::analyze(
+        &clean,
+        &stress,
+        stats,
+        cfg.backend.name(),
+        cfg.resamples,
+        cfg.bootstrap_seed,
+    )?;
+    super::tables::write_all(&summary, cfg.out_dir.as_path())?;
+    Ok(summary)
+}
+
+/// Only `cfg.shard`'s clean and stressed executions, their records written (no tables):
+/// shards run at once into one folder, then [`run_experiment`] merges. Returns how many
+/// executions of each kind this shard holds.
+pub fn run_shard(
+    methods: &[Method],
+    conditions: &[Condition],
+    bank: &ResidualBank,
+    cfg: &StressConfig,
+) -> Result<usize, StressError> {
+    let (clean, _, _) = run_records(methods, conditions, bank, cfg)?;
+    Ok(clean.len())
+}
+
+impl StressConfig {
+    fn clone_unsharded(&self) -> StressConfig {
+        StressConfig {
+            shard: None,
+            ..self.clone()
+        }
+    }
+}
+
+type Records = (Vec<EpisodeRecord>, Vec<StressRecord>, BankStats);
+
+fn run_records(
+    methods: &[Method],
+    conditions: &[Condition],
+    bank: &ResidualBank,
+    cfg: &StressConfig,
+) -> Result<Records, StressError> {
     if methods.is_empty() || conditions.is_empty() {
         return Err(StressError::Pairing(
             "the experiment needs at least one method and one condition".into(),
@@ -311,14 +358,5 @@ pub fn run_experiment(
     let clean =
         run_protocol(methods, conditions, &cfg.run_config("clean")).map_err(StressError::Clean)?;
     let stress = run_stressed(methods, conditions, bank, &cfg.run_config("stress"))?;
-    let summary = super::analyze(
-        &clean,
-        &stress,
-        stats,
-        cfg.backend.name(),
-        cfg.resamples,
-        cfg.bootstrap_seed,
-    )?;
-    super::tables::write_all(&summary, out)?;
-    Ok(summary)
+    Ok((clean, stress, stats))
 }
