@@ -5,7 +5,6 @@
 use anyhow::Result;
 use clap::Args;
 use vtlift_eval::explorer::episodes_page;
-use vtlift_sim::backend::BackendKind;
 use vtlift_sim::condition::study_test_conditions;
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, RunOptions};
@@ -16,9 +15,8 @@ pub struct DemoArgs {
     /// Conditions per domain (from index 0; 1 to 30).
     #[arg(long, default_value_t = 1, value_parser = crate::args::per_domain)]
     pub per_domain: usize,
-    /// Physics engine: rapier or mujoco.
-    #[arg(long, default_value = "rapier")]
-    pub backend: String,
+    #[command(flatten)]
+    pub engine: crate::args::EngineArgs,
     /// The condition the explorer page shows, as DOMAIN:INDEX (id:4: a 12 N cap, where the
     /// script squeezes to the cap and force feedback stays under the budget).
     #[arg(long, default_value = "id:4")]
@@ -35,8 +33,7 @@ pub struct DemoArgs {
 const EXPLORED: [&str; 3] = ["script", "ffb", "reactive-guard"];
 
 pub fn run(args: DemoArgs) -> Result<()> {
-    let kind = BackendKind::parse(&args.backend)
-        .ok_or_else(|| anyhow::anyhow!("unknown backend `{}`", args.backend))?;
+    let kind = args.engine.engine()?;
     // The page's inputs and output are checked before anything runs.
     let c = crate::sim_cmd::parse_condition_ref(&args.explore)?;
     let mut list = EXPLORED.join(",");
@@ -45,7 +42,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
     }
     let methods = vtlift_eval::methods::resolve_with(&list, args.models.as_deref())?;
     vtlift_files::check_output_dir(&args.out)?;
-    let mut env = LiftEnv::new(kind, false)?;
+    let mut env = LiftEnv::new(kind.clone(), false)?;
     let conds: Vec<_> = study_test_conditions()
         .into_iter()
         .filter(|c| c.index < args.per_domain)

@@ -38,9 +38,8 @@ pub struct ReproduceArgs {
     /// Output directory (default `runs/<preset>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Physics engine: rapier or mujoco (needs `--features mujoco`).
-    #[arg(long, default_value = "rapier")]
-    pub backend: String,
+    #[command(flatten)]
+    pub engine: crate::args::EngineArgs,
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
@@ -450,8 +449,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     if let Some(w) = not_evidence(&plan) {
         eprintln!("{w}");
     }
-    let backend = vtlift_sim::backend::BackendKind::parse(&a.backend)
-        .with_context(|| format!("unknown backend `{}` (rapier or mujoco)", a.backend))?;
+    let backend = a.engine.engine()?;
     let out = a
         .out
         .clone()
@@ -497,7 +495,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             let recs = vtlift_eval::collect::collect(
                 &conds,
                 &c.data(),
-                backend,
+                backend.clone(),
                 c.threads,
                 !c.quiet,
                 true,
@@ -572,7 +570,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             progress: !c.quiet,
             replace: true,
             shard: c.shard,
-            ..runner::RunConfig::new(backend, eval_dir.clone())
+            ..runner::RunConfig::new(backend.clone(), eval_dir.clone())
         };
         let (_, reuse) = runner::run_protocol_counted(&ms, &conds, &cfg)?;
         Ok((
@@ -650,7 +648,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     for line in &headline {
         println!("{line}");
     }
-    let report = vtlift_eval::explorer::write_run_report(&out, backend, 1)
+    let report = vtlift_eval::explorer::write_run_report(&out, backend.clone(), 1)
         .map_err(anyhow::Error::msg)
         .context("writing the report")?;
     println!(

@@ -1,8 +1,7 @@
 //! `vtlift sim …`: poke the physics: close on a box, lift it, print the MuJoCo scene.
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use serde_json::json;
-use vtlift_sim::backend::BackendKind;
 use vtlift_sim::condition::{study_test_conditions, Condition, Domain};
 use vtlift_sim::experiments;
 use vtlift_sim::protocol::sampler;
@@ -26,9 +25,8 @@ pub struct SceneArgs {
     /// Finger actuator force cap (N).
     #[arg(long)]
     pub cap: Option<f64>,
-    /// Physics engine: rapier or mujoco.
-    #[arg(long, default_value = "rapier")]
-    pub backend: String,
+    #[command(flatten)]
+    pub engine: crate::args::EngineArgs,
 }
 
 impl SceneArgs {
@@ -54,10 +52,9 @@ impl SceneArgs {
         Ok(c)
     }
 
-    /// The backend kind.
-    pub fn backend(&self) -> Result<BackendKind> {
-        BackendKind::parse(&self.backend)
-            .with_context(|| format!("unknown backend `{}` (rapier or mujoco)", self.backend))
+    /// The engine and its settings.
+    pub fn backend(&self) -> Result<vtlift_sim::backend::Engine> {
+        self.engine.engine()
     }
 }
 
@@ -214,9 +211,6 @@ pub fn run(args: SimArgs) -> Result<()> {
         }
         SimWhat::Mjcf { scene } => {
             let c = scene.condition()?;
-            if scene.backend != "rapier" && scene.backend != "mujoco" {
-                bail!("unknown backend `{}`", scene.backend);
-            }
             print!(
                 "{}",
                 vtlift_sim::mjcf::scene_xml(&vtlift_sim::assets::panda(), &c)

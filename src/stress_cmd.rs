@@ -1,9 +1,8 @@
 //! `vtlift stress`: the tactile residual stress test (study §V-D).
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
 use std::path::PathBuf;
 use vtlift_eval::stress::{self, ResidualBank, StressConfig, SyntheticSpec};
-use vtlift_sim::backend::BackendKind;
 
 /// The study's 11 configurations (`vtlift_eval::stress::STUDY_METHODS`).
 const STUDY_METHODS: &str = "wm-rl-vt-s0,wm-rl-vt-s1,wm-rl-vt-s2,iql-vt-s0,iql-vt-s1,iql-vt-s2,model-guard-s0,model-guard-s1,model-guard-s2,ffb,reactive-guard";
@@ -31,9 +30,8 @@ pub struct StressArgs {
     /// Condition set (see `vtlift eval --help`).
     #[arg(long, default_value = "study-test:id")]
     pub conditions: String,
-    /// Physics engine: rapier or mujoco.
-    #[arg(long, default_value = "rapier")]
-    pub backend: String,
+    #[command(flatten)]
+    pub engine: crate::args::EngineArgs,
     /// Output directory (clean/, stress/, bank.json, blocks.json, tables, summary.json).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -101,8 +99,7 @@ pub fn run(a: StressArgs) -> Result<()> {
         .collect();
     let methods = stress::run::resolve_methods(&names, a.models.as_deref())?;
     let conds = vtlift_eval::conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
-    let backend = BackendKind::parse(&a.backend)
-        .with_context(|| format!("unknown backend `{}` (rapier or mujoco)", a.backend))?;
+    let backend = a.engine.engine()?;
     let cfg = StressConfig {
         threads: a.threads,
         progress: !a.quiet,

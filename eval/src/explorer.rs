@@ -179,7 +179,7 @@ pub fn episodes_page(
 /// record is labelled so on the page. Returns the report's path.
 pub fn write_run_report(
     run_dir: &std::path::Path,
-    backend: vtlift_sim::backend::BackendKind,
+    backend: impl Into<vtlift_sim::backend::Engine>,
     n: usize,
 ) -> Result<std::path::PathBuf, String> {
     use std::collections::BTreeMap;

@@ -20,7 +20,7 @@ use crate::report::write_atomic;
 use crate::runner::{run_method, run_protocol, run_resumable, RunConfig, RunError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use vtlift_sim::backend::BackendKind;
+use vtlift_sim::backend::Engine;
 use vtlift_sim::condition::Condition;
 use vtlift_sim::episode::EpisodeRecord;
 
@@ -89,8 +89,8 @@ pub enum StressError {
 /// How to run the experiment.
 #[derive(Clone, Debug)]
 pub struct StressConfig {
-    /// Physics engine.
-    pub backend: BackendKind,
+    /// Physics engine and its settings.
+    pub backend: Engine,
     /// Output directory (`clean/`, `stress/`, tables, summary).
     pub out_dir: PathBuf,
     /// Worker threads (0: all cores).
@@ -109,9 +109,9 @@ pub struct StressConfig {
 
 impl StressConfig {
     /// The study's bootstrap settings on `backend`, writing to `out_dir`.
-    pub fn study(backend: BackendKind, out_dir: impl Into<PathBuf>) -> Self {
+    pub fn study(backend: impl Into<Engine>, out_dir: impl Into<PathBuf>) -> Self {
         StressConfig {
-            backend,
+            backend: backend.into(),
             out_dir: out_dir.into(),
             threads: 0,
             progress: false,
@@ -128,7 +128,7 @@ impl StressConfig {
             progress: self.progress,
             replace: self.replace,
             shard: self.shard,
-            ..RunConfig::new(self.backend, self.out_dir.join(sub))
+            ..RunConfig::new(self.backend.clone(), self.out_dir.join(sub))
         }
     }
 }
