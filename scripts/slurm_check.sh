@@ -36,10 +36,17 @@ mkdir -p /etc/munge /run/munge /var/log/munge /var/lib/munge
 [ -f /etc/munge/munge.key ] || dd if=/dev/urandom of=/etc/munge/munge.key bs=1024 count=1 2>/dev/null
 chmod 400 /etc/munge/munge.key
 chown -R munge:munge /etc/munge /run/munge /var/log/munge /var/lib/munge
-munged --force --pid-file="$work/munged.pid" 2>/dev/null || munged --force
-sleep 1
-if [ -f "$work/munged.pid" ]; then pids+=("$(cat "$work/munged.pid")");
-elif [ -f /run/munge/munged.pid ]; then pids+=("$(cat /run/munge/munged.pid)"); fi
+if pgrep -x munged >/dev/null; then
+  log "munged is already running: using it (and leaving it running)"
+else
+  munged --force
+  sleep 1
+  [ -f /run/munge/munged.pid ] && pids+=("$(cat /run/munge/munged.pid)")
+fi
+if pgrep -x slurmctld >/dev/null || pgrep -x slurmd >/dev/null; then
+  log "a slurmctld or slurmd is already running on this machine; stop it first"
+  exit 1
+fi
 
 host="$(hostname)"
 cpus="$(nproc)"
@@ -75,7 +82,11 @@ for _ in $(seq 30); do
   [ -f "$work/slurmctld.pid" ] && [ -f "$work/slurmd.pid" ] && break
   sleep 1
 done
-pids+=("$(cat "$work/slurmctld.pid")" "$(cat "$work/slurmd.pid")")
+for d in slurmctld slurmd; do
+  if [ -f "$work/$d.pid" ]; then pids+=("$(cat "$work/$d.pid")"); else
+    log "$d did not start"; tail -n 20 "$work/ctld.log" "$work/d.log" >&2 2>/dev/null || true; exit 1
+  fi
+done
 for _ in $(seq 60); do
   sinfo -h -o %T 2>/dev/null | grep -q idle && break
   sleep 1
@@ -96,12 +107,16 @@ wait_jobs() { # job ids...
 }
 # The merged outputs a single-machine run writes: everything but wall-clock records
 # (stage times, timing sidecars, the summary's stage table and the report that shows them).
+outputs() { # the merged outputs under the reference, one path per line
+  (cd "$ref" && find $(ls -d data eval forecast models branches stress stress_bank.json 2>/dev/null) \
+    -type f ! -name '*.timing.json' | sort)
+}
 compare() { # $1 run dir
   local d=0
   while IFS= read -r f; do
     if ! cmp -s "$ref/$f" "$1/$f"; then log "differs: $f"; d=1; fi
-  done < <(cd "$ref" && find data eval forecast models -type f ! -name '*.timing.json' | sort)
-  local n; n=$(cd "$ref" && find data eval forecast models -type f ! -name '*.timing.json' | wc -l)
+  done < <(outputs)
+  local n; n=$(outputs | wc -l)
   [ "$d" = 0 ] || { log "the Slurm run differs from the single-machine run"; exit 1; }
   log "$n files identical to the single-machine run"
 }

@@ -115,6 +115,7 @@ fn jobs(preset: &str, shards: usize, cpus: u32) -> Result<Vec<Job>> {
             "03_reactive.sbatch",
         ];
     }
+    let stress_after = eval_after.clone();
     v.push(Job {
         file: "04_evaluate.sbatch",
         stage: Some(StageName::Evaluate),
@@ -123,13 +124,38 @@ fn jobs(preset: &str, shards: usize, cpus: u32) -> Result<Vec<Job>> {
         mem_mib: 4096,
         after: eval_after,
     });
+    let mut merge_after = vec!["04_evaluate.sbatch"];
+    if p.branch_conditions > 0 {
+        // Per branch condition: a replayed reference and 27 branches of 5 actions.
+        v.push(Job {
+            file: "05_branches.sbatch",
+            stage: Some(StageName::Branches),
+            tasks: Some(shards.min(p.branch_conditions)),
+            minutes: minutes(60.0 * p.branch_conditions as f64 / shards as f64, cpus),
+            mem_mib: 4096,
+            after: vec!["01_world_models.sbatch"],
+        });
+        merge_after.push("05_branches.sbatch");
+    }
+    if p.stress {
+        let execs = 2 * 11 * p.per_domain;
+        v.push(Job {
+            file: "06_stress.sbatch",
+            stage: Some(StageName::Stress),
+            tasks: Some(shards.min(11 * p.per_domain)),
+            minutes: minutes(per_exec * execs as f64 / shards as f64, cpus),
+            mem_mib: 4096,
+            after: stress_after.clone(),
+        });
+        merge_after.push("06_stress.sbatch");
+    }
     v.push(Job {
-        file: "05_merge.sbatch",
+        file: "07_merge.sbatch",
         stage: None,
         tasks: None,
         minutes: minutes(0.1 * collect_eps as f64 + 120.0, cpus),
         mem_mib: 8192,
-        after: vec!["04_evaluate.sbatch"],
+        after: merge_after,
     });
     Ok(v)
 }
@@ -280,7 +306,7 @@ mod tests {
         for preset in ["smoke", "headline", "study"] {
             let js = jobs(preset, 8, 2).unwrap();
             let files: Vec<&str> = js.iter().map(|j| j.file).collect();
-            assert_eq!(files.last(), Some(&"05_merge.sbatch"));
+            assert_eq!(files.last(), Some(&"07_merge.sbatch"));
             assert!(js.last().unwrap().tasks.is_none());
             // Every dependency names an earlier job.
             for (i, j) in js.iter().enumerate() {
@@ -288,8 +314,9 @@ mod tests {
                     assert!(files[..i].contains(d), "{preset}: {} after {d}", j.file);
                 }
             }
-            let learners = files.contains(&"02_actors.sbatch");
-            assert_eq!(learners, preset != "headline", "{preset}");
+            for f in ["02_actors.sbatch", "05_branches.sbatch", "06_stress.sbatch"] {
+                assert_eq!(files.contains(&f), preset != "headline", "{preset}: {f}");
+            }
         }
         let sh = submit_sh(&jobs("smoke", 2, 1).unwrap());
         assert!(sh.contains("--dependency=afterok:$j00_collect"), "{sh}");

@@ -1,12 +1,14 @@
 //! `vtlift reproduce`: the whole study as one command.
 //!
 //! collect → world models (V/VT × seeds 0–2) → WM-BC and WM-RL on each → reactive BC + IQL
-//! (V/VT × seeds) → the 34 policies on the test conditions → forecasts (Table 2) → Tables 1
-//! and 3 from `episodes.jsonl`, and `summary.md`.
+//! (V/VT × seeds) → the 34 policies on the test conditions → executed branches (Figure 2) →
+//! the stress test on a synthetic residual bank → forecasts (Table 2) → Tables 1 and 3 from
+//! `episodes.jsonl`, and `summary.md`.
 //!
 //! Layout of `OUT`: `data/` (MCAP recordings), `models/` (one directory per network, the
 //! names `vtlift eval --models` reads), `eval/` (records, `episodes.jsonl`, Tables 1 and 3),
-//! `forecast/` (Table 2), `stages.json` (what ran, for how long) and `summary.md`.
+//! `branches/` (Figure 2), `stress/` and `stress_bank.json` (the stress test and its labelled
+//! synthetic bank), `forecast/` (Table 2), `stages.json` (what ran, for how long) and `summary.md`.
 //!
 //! Reuse: `stages.json` logs, per stage, the SHA-256 of every file it produced and of the
 //! outputs of the stages it read. A stage is skipped only when it is logged complete, its
@@ -70,6 +72,10 @@ pub enum StageName {
     Reactive,
     /// Run the policies on the test conditions (one unit per execution).
     Evaluate,
+    /// Executed alternative-action branches, Figure 2 (one unit per branch condition).
+    Branches,
+    /// The tactile stress test on the synthetic bank (one unit per execution).
+    Stress,
 }
 
 impl StageName {
@@ -81,6 +87,8 @@ impl StageName {
             StageName::Actors => "actors",
             StageName::Reactive => "reactive",
             StageName::Evaluate => "evaluate",
+            StageName::Branches => "branches",
+            StageName::Stress => "stress",
         }
     }
 }
@@ -129,6 +137,11 @@ pub(crate) struct Plan {
     pub per_domain: usize,
     /// Bootstrap resamples of the tables.
     pub resamples: usize,
+    /// Branch conditions of the Figure 2 diagnostic (the first of the study's 12; 0: none).
+    pub branch_conditions: usize,
+    /// Whether the stress test runs (the study's 11 configurations on the ID test
+    /// conditions of the preset, synthetic residual bank).
+    pub stress: bool,
     /// The study's conditions and training budgets: its numbers are shown beside ours.
     pub comparable: bool,
 }
@@ -138,6 +151,8 @@ const MODALITIES: [&str; 2] = ["v", "vt"];
 const ACTORS: &str = "imagined actors";
 const REACTIVE: &str = "reactive BC + IQL";
 const SEEDS: [u64; 3] = [0, 1, 2];
+/// Seed of the synthetic residual bank of the stress stage (`vtlift stress`'s default).
+const STRESS_BANK_SEED: u64 = 17;
 
 /// The headline's four policies: the study's central comparison.
 pub(crate) const HEADLINE_METHODS: &str = "script,ffb,reactive-guard,model-guard-s0";
@@ -150,16 +165,21 @@ fn all_world_models() -> Vec<(&'static str, u64)> {
 }
 
 pub(crate) fn plan(preset: &str) -> Result<Plan> {
-    let full = |collect_preset, learner_preset, per_domain, resamples, comparable| Plan {
-        collect_preset,
-        learner_preset,
-        world_models: all_world_models(),
-        learners: true,
-        methods: "study",
-        per_domain,
-        resamples,
-        comparable,
-    };
+    let full =
+        |collect_preset, learner_preset, per_domain, resamples, comparable, branch_conditions| {
+            Plan {
+                branch_conditions,
+                stress: true,
+                collect_preset,
+                learner_preset,
+                world_models: all_world_models(),
+                learners: true,
+                methods: "study",
+                per_domain,
+                resamples,
+                comparable,
+            }
+        };
     Ok(match preset {
         // The study's headline in minutes: its data, one VT and one vision world model at
         // its budget, the model-assisted selector against its bases on all 120 conditions.
@@ -170,12 +190,14 @@ pub(crate) fn plan(preset: &str) -> Result<Plan> {
             learners: false,
             methods: HEADLINE_METHODS,
             per_domain: 30,
+            branch_conditions: 0,
+            stress: false,
             resamples: 2000,
             comparable: true,
         },
-        "smoke" => full("smoke", "smoke", 1, 200, false),
-        "quick" => full("quick", "quick", 2, 2000, false),
-        "study" => full("study", "study", 30, 2000, true),
+        "smoke" => full("smoke", "smoke", 1, 200, false, 2),
+        "quick" => full("quick", "quick", 2, 2000, false, 4),
+        "study" => full("study", "study", 30, 2000, true, 12),
         p => bail!("unknown preset `{p}` (headline, study, quick, smoke)"),
     })
 }
@@ -409,6 +431,8 @@ fn stage_name(name: &str) -> Option<StageName> {
         ACTORS => StageName::Actors,
         REACTIVE => StageName::Reactive,
         n if n.starts_with("evaluate") => StageName::Evaluate,
+        "branches" => StageName::Branches,
+        "stress" => StageName::Stress,
         _ => return None,
     })
 }
@@ -578,6 +602,75 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             reuse.reused,
         ))
     })?;
+
+    let branch_dir = out.join("branches");
+    if plan.branch_conditions > 0 {
+        ctx.stage(
+            "branches",
+            &["world models"],
+            |out| entries(&out.join("branches"), |p| p.is_file()),
+            |c| {
+                let conds = vtlift_sim::condition::study_branch_conditions();
+                let conds = &conds[..plan.branch_conditions.min(conds.len())];
+                let cfg = vtlift_eval::branches::ExecConfig {
+                    threads: c.threads,
+                    progress: !c.quiet,
+                    backend: backend.clone(),
+                    units: Some(branch_dir.join("units")),
+                    shard: c.shard,
+                    ..Default::default()
+                };
+                if c.shard.is_some() {
+                    let d = vtlift_eval::branches::execute_all(conds, &cfg)?;
+                    return Ok((d.conditions.len(), 0));
+                }
+                let mut predictors = vtlift_eval::branches::persistence_predictors();
+                predictors.extend(vtlift_eval::branches::world_model_predictors(&c.models())?);
+                vtlift_eval::branches::run_branches(conds, &cfg, &predictors, &branch_dir)?;
+                Ok((conds.len(), 0))
+            },
+        )?;
+    }
+    let stress_dir = out.join("stress");
+    if plan.stress {
+        ctx.stage(
+            "stress",
+            &["world models", ACTORS, REACTIVE],
+            |out| entries(&out.join("stress"), |p| p.is_file()),
+            |c| {
+                use vtlift_eval::stress;
+                // The study's residual bank is not public: a labelled synthetic one of its
+                // sizes, from a fixed seed (the same bytes for every shard).
+                let bank_path = c.out.join("stress_bank.json");
+                if !bank_path.exists() {
+                    stress::SyntheticSpec::study_like(STRESS_BANK_SEED)
+                        .generate()?
+                        .save(&bank_path)?;
+                }
+                let bank = stress::ResidualBank::load(&bank_path)?;
+                let names: Vec<String> = stress::STUDY_METHODS.map(String::from).to_vec();
+                let methods = stress::run::resolve_methods(&names, Some(&c.models()))?;
+                let conds: Vec<Condition> = test_conditions(plan.per_domain)
+                    .into_iter()
+                    .filter(|c| c.domain == vtlift_sim::condition::Domain::Id)
+                    .collect();
+                let cfg = stress::StressConfig {
+                    threads: c.threads,
+                    progress: !c.quiet,
+                    resamples: plan.resamples,
+                    replace: true,
+                    shard: c.shard,
+                    ..stress::StressConfig::study(backend.clone(), &stress_dir)
+                };
+                if c.shard.is_some() {
+                    let n = stress::run::run_shard(&methods, &conds, &bank, &cfg)?;
+                    return Ok((2 * n, 0));
+                }
+                let s = stress::run_experiment(&methods, &conds, &bank, &cfg)?;
+                Ok((2 * s.executions, 0))
+            },
+        )?;
+    }
 
     if let Some(only) = ctx.only {
         eprintln!(
@@ -813,7 +906,25 @@ fn summary_markdown(
         ("Table 3", eval_dir.join("contrasts.md")),
         ("Training-seed variation", eval_dir.join("seeds.md")),
         ("Table 2", forecast_dir.join("table2.md")),
+        (
+            "Figure 2: executed branches (figure2.svg beside it)",
+            ctx.out.join("branches").join("comparison.md"),
+        ),
+        (
+            "Stress test on a synthetic residual bank (labelled: the study's bank is not public)",
+            ctx.out.join("stress").join("stress_table.md"),
+        ),
+        (
+            "Stress test per policy",
+            ctx.out.join("stress").join("stress_policies.md"),
+        ),
     ] {
+        let own = path.starts_with(eval_dir) || path.starts_with(forecast_dir);
+        // Stages a preset does not run leave no file; the branch and stress tables carry
+        // the study's columns, which a preset that is not evidence does not show.
+        if !own && (!path.exists() || !plan.comparable) {
+            continue;
+        }
         let body = std::fs::read_to_string(&path)
             .with_context(|| format!("reading {}", path.display()))?;
         // A table without rows (e.g. seed variation with one seed per group) is left out.
@@ -822,6 +933,9 @@ fn summary_markdown(
             continue;
         }
         s += &format!("## {title}\n\n{}\n\n", body.trim_end());
+    }
+    if !plan.comparable && plan.branch_conditions > 0 {
+        s += "Figure 2 and the stress test are in `branches/` and `stress/` (beside the study's numbers, which a run that is not evidence does not show here).\n";
     }
     Ok(s)
 }

@@ -67,8 +67,18 @@ fn smoke_preset_runs_every_stage_and_tables_follow_the_records() {
         "world models",
         "imagined actors",
         "reactive BC + IQL",
+        "branches",
+        "stress",
     ] {
         assert!(summary.contains(&format!("| {stage} |")), "{summary}");
+    }
+    for f in [
+        "branches/figure2.svg",
+        "branches/summary.json",
+        "stress/stress_table.md",
+        "stress_bank.json",
+    ] {
+        assert!(out.join(f).exists(), "missing {f}");
     }
     assert!(summary.contains("## Table 2") && summary.contains("WM-RL VT − IQL VT"));
     // Issue 24: a smoke run says it is not evidence and shows no study numbers.
@@ -113,7 +123,7 @@ fn smoke_preset_runs_every_stage_and_tables_follow_the_records() {
 
     // The rerun reuses every stage and rebuilds the tables from the edited records.
     let (_, log2) = reproduce(&out);
-    assert_eq!(log2.matches("finished earlier").count(), 6, "{log2}");
+    assert_eq!(log2.matches("finished earlier").count(), 8, "{log2}");
     let table_after = std::fs::read_to_string(out.join("eval/table1.md")).unwrap();
     let (before, after) = (ffb_row(&table_before), ffb_row(&table_after));
     assert_ne!(before, after, "Table 1 did not follow the edited record");
@@ -136,7 +146,7 @@ fn smoke_preset_runs_every_stage_and_tables_follow_the_records() {
         log3.contains("world models: 1 produced, 5 reused"),
         "{log3}"
     );
-    assert_eq!(log3.matches("finished earlier").count(), 5, "{log3}");
+    assert_eq!(log3.matches("finished earlier").count(), 7, "{log3}");
     assert!(
         std::fs::read(&ckpt).unwrap() == bytes,
         "retraining is deterministic"

@@ -8,7 +8,7 @@ use super::error::{BranchError, Result};
 use super::replay::{reference_prefix, replay_verified, ReferencePrefix, REPLAY_TOLERANCE};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use vtlift_sim::backend::BackendKind;
+use vtlift_sim::backend::{BackendKind, Engine};
 use vtlift_sim::condition::Condition;
 use vtlift_sim::env::{LiftEnv, Observation};
 use vtlift_sim::policy::Frame;
@@ -25,7 +25,7 @@ pub struct ExecConfig {
     /// Worker threads (0: all cores).
     pub threads: usize,
     /// Physics engine.
-    pub backend: BackendKind,
+    pub backend: Engine,
     /// Numeric replay tolerance (the study's 1e-7).
     pub tolerance: f64,
     /// Show a progress bar.
@@ -44,7 +44,7 @@ impl Default for ExecConfig {
         ExecConfig {
             prefixes: STUDY_PREFIXES.to_vec(),
             threads: 0,
-            backend: BackendKind::Rapier,
+            backend: Engine::from(BackendKind::Rapier),
             tolerance: REPLAY_TOLERANCE,
             progress: false,
             units: None,
@@ -266,7 +266,7 @@ pub fn execute_all(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchD
         }
         return execute_fresh(conditions, cfg);
     };
-    let physics = vtlift_sim::Sim::new(cfg.backend)
+    let physics = vtlift_sim::Sim::new(cfg.backend.clone())
         .map_err(|e| BranchError::Config(e.to_string()))?
         .physics_sha256();
     let path = |c: &Condition| dir.join(format!("{}.json", c.episode_id));
@@ -372,7 +372,7 @@ fn execute_fresh(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchDat
         let refs: Vec<ReferencePrefix> = conditions
             .par_iter()
             .map_init(
-                || new_env(cfg.backend),
+                || new_env(cfg.backend.clone()),
                 |env, c| {
                     let env = env_or_err(env, c)?;
                     let r = reference_prefix(env, c, max_prefix, &cfg.prefixes)?;
@@ -395,7 +395,7 @@ fn execute_fresh(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchDat
         let branches: Vec<ExecutedBranch> = jobs
             .par_iter()
             .map_init(
-                || new_env(cfg.backend),
+                || new_env(cfg.backend.clone()),
                 |env, &(s, k)| {
                     let st = &states[s];
                     let env = env_or_err(env, &st.condition)?;
