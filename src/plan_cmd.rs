@@ -60,7 +60,9 @@ struct Job {
 /// Per-unit costs measured on one AMD EPYC (Zen 4) core at 2.6 GHz with AVX-512 (the
 /// headline run's `stages.json`): a collection episode 0.25 core-s, a study-budget world
 /// model 11 core-min, an evaluated execution 0.3 core-s (learned policies up to ~2 core-s).
-/// Limits are 4× the estimate for an AVX2-only core, at least 10 minutes.
+/// The imagined actors and reactive learners at the study budget were never timed alone:
+/// they get 4× and 2× a world model's estimate. Limits are 4× the estimate (an AVX2-only
+/// core), at least 10 minutes; a task killed by its limit loses only its unfinished unit.
 fn minutes(core_s: f64, cpus: u32) -> u64 {
     ((4.0 * core_s / cpus as f64 / 60.0).ceil() as u64).max(10)
 }
@@ -97,7 +99,7 @@ fn jobs(preset: &str, shards: usize, cpus: u32) -> Result<Vec<Job>> {
             file: "02_actors.sbatch",
             stage: Some(StageName::Actors),
             tasks: Some(wm),
-            minutes: minutes(2.0 * wm_core_s, cpus),
+            minutes: minutes(4.0 * wm_core_s, cpus),
             mem_mib: 8192,
             after: vec!["01_world_models.sbatch"],
         });
@@ -105,7 +107,7 @@ fn jobs(preset: &str, shards: usize, cpus: u32) -> Result<Vec<Job>> {
             file: "03_reactive.sbatch",
             stage: Some(StageName::Reactive),
             tasks: Some(wm),
-            minutes: minutes(wm_core_s, cpus),
+            minutes: minutes(2.0 * wm_core_s, cpus),
             mem_mib: 8192,
             after: vec!["00_collect.sbatch"],
         });
