@@ -7,7 +7,8 @@
 # stopped by PID at the end.
 #
 # Usage: bash scripts/slurm_check.sh VTLIFT_BINARY REFERENCE_RUN_DIR [PRESET]
-#   REFERENCE_RUN_DIR: the output of `vtlift reproduce --preset PRESET --out DIR` on all cores.
+#   REFERENCE_RUN_DIR: the output of `vtlift reproduce --preset PRESET --out DIR` on all cores,
+#   DIR given as an absolute path (the model sidecars record the data folder as given).
 # The Slurm runs write into that same path (the reference is moved aside meanwhile and put
 # back at the end) with as many threads per task: the model sidecars record the data folder
 # and the thread count (the weights themselves are the same for any thread count).
