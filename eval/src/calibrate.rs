@@ -10,7 +10,7 @@ use crate::diff::{hold_errors, hold_profile, lvj, HoldProfile};
 use crate::methods::Method;
 use crate::report::write_atomic;
 use crate::stats::describe::percentile;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -215,15 +215,10 @@ pub fn calibrate(
         .iter()
         .flat_map(|m| conditions.iter().map(move |c| (m, c)))
         .collect();
-    let bar = if progress {
-        ProgressBar::new((pairs.len() * (rows.len() + 1)) as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("calibrate [{bar:30}] {pos}/{len} episodes, ETA {eta}")
-            .expect("template")
-            .progress_chars("=> "),
+    let bar = crate::progress::bar(
+        pairs.len() * (rows.len() + 1),
+        progress,
+        "calibrate [{bar:30}] {pos}/{len} episodes, ETA {eta}",
     );
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

@@ -6,7 +6,6 @@
 //! is taken as complete. `OUT/collection.jsonl` lists every episode's record at the end.
 use crate::report::write_atomic;
 use crate::runner::StaleSet;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use vtlift_sim::backend::Engine;
@@ -94,17 +93,10 @@ pub fn collect(
             eprintln!("  {n} re-recorded: {why}");
         }
     }
-    let bar = if progress {
-        ProgressBar::new(todo.len() as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "collecting [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
+    let bar = crate::progress::bar(
+        todo.len(),
+        progress,
+        "collecting [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
     );
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

@@ -13,7 +13,6 @@ use crate::methods::Method;
 use crate::report::plot::{LinePlot, Marker, XySeries};
 use crate::report::write_atomic;
 use crate::stats::describe::percentile;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::Path;
@@ -182,15 +181,10 @@ pub fn run_diff(
     let jobs: Vec<(usize, usize)> = (0..methods.len())
         .flat_map(|m| (0..conditions.len()).map(move |c| (m, c)))
         .collect();
-    let bar = if progress {
-        ProgressBar::new(jobs.len() as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("rapier vs MuJoCo [{bar:30}] {pos}/{len} pairs, ETA {eta}")
-            .expect("template")
-            .progress_chars("=> "),
+    let bar = crate::progress::bar(
+        jobs.len(),
+        progress,
+        "rapier vs MuJoCo [{bar:30}] {pos}/{len} pairs, ETA {eta}",
     );
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

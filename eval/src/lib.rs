@@ -9,6 +9,7 @@ pub mod explorer;
 pub mod forecast;
 pub mod frames;
 pub mod methods;
+pub mod progress;
 pub mod report;
 pub mod runner;
 pub mod selector;

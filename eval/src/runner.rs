@@ -8,7 +8,6 @@
 //! (re)written atomically with one row per method × condition in protocol order.
 use crate::methods::Method;
 use crate::report::write_atomic;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -359,17 +358,10 @@ where
     if cfg.progress {
         eprintln!("{label}: {reuse}");
     }
-    let bar = if cfg.progress {
-        ProgressBar::new(jobs.len() as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
+    let bar = crate::progress::bar(
+        jobs.len(),
+        cfg.progress,
+        "{prefix} [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
     );
     bar.set_prefix(format!(
         "{} on {}",

@@ -6,7 +6,7 @@
 use super::candidates::{candidate_grid, distinct_count, Candidate, BRANCH_STEPS, N_CANDIDATES};
 use super::error::{BranchError, Result};
 use super::replay::{reference_prefix, replay_verified, ReferencePrefix, REPLAY_TOLERANCE};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use rayon::prelude::*;
 use vtlift_sim::backend::{BackendKind, Engine};
 use vtlift_sim::condition::Condition;
@@ -141,17 +141,10 @@ impl BranchData {
 }
 
 fn bar(n: usize, on: bool, what: &str) -> ProgressBar {
-    let b = if on {
-        ProgressBar::new(n as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    b.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{bar:30}] {pos}/{len}, {elapsed} elapsed, ETA {eta}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
+    let b = crate::progress::bar(
+        n,
+        on,
+        "{prefix} [{bar:30}] {pos}/{len}, {elapsed} elapsed, ETA {eta}",
     );
     b.set_prefix(what.to_string());
     b
