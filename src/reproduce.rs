@@ -287,28 +287,60 @@ impl Ctx {
             .expect("stage begun")
     }
 
-    /// Whether the unit directory `dir` of stage `name` is finished: its files are exactly
-    /// the ones logged for it, with their hashes (a missing, changed or never-logged file
-    /// means it is trained again).
-    /// A unit finished by a sharded run counts through its marker file, with the same
-    /// check.
-    fn unit_done(&self, name: &str, dir: &Path) -> bool {
+    /// The verified file hashes of the finished unit directory `dir` of stage `name`, and
+    /// whether they came from the stage log (else from the unit's marker, written by a
+    /// sharded run): its files must be exactly the recorded ones, with their hashes (a
+    /// missing, changed or never-recorded file means it is trained again).
+    fn finished(&self, name: &str, dir: &Path) -> Option<(Vec<FileHash>, bool)> {
         let prefix = format!("{}/", self.rel(dir));
-        let logged: Vec<FileHash> = match self.log(name) {
-            Some(log) if log.outputs.iter().any(|f| f.path.starts_with(&prefix)) => log
-                .outputs
-                .iter()
-                .filter(|f| f.path.starts_with(&prefix))
-                .cloned()
-                .collect(),
-            _ => std::fs::read_to_string(self.marker(dir))
-                .ok()
-                .and_then(|t| serde_json::from_str(&t).ok())
-                .unwrap_or_default(),
+        let (recorded, in_log): (Vec<FileHash>, bool) = match self.log(name) {
+            Some(log) if log.outputs.iter().any(|f| f.path.starts_with(&prefix)) => (
+                log.outputs
+                    .iter()
+                    .filter(|f| f.path.starts_with(&prefix))
+                    .cloned()
+                    .collect(),
+                true,
+            ),
+            _ => (
+                std::fs::read_to_string(self.marker(dir))
+                    .ok()
+                    .and_then(|t| serde_json::from_str(&t).ok())
+                    .unwrap_or_default(),
+                false,
+            ),
         };
-        !logged.is_empty()
-            && self.changed(&logged).is_none()
-            && unit_files(dir).len() == logged.len()
+        (!recorded.is_empty()
+            && self.changed(&recorded).is_none()
+            && unit_files(dir).len() == recorded.len())
+        .then_some((recorded, in_log))
+    }
+
+    /// Whether the unit directory `dir` of stage `name` is finished ([`Ctx::finished`]); a
+    /// unit found through its marker enters the stage log with the hashes just verified.
+    fn unit_done(&mut self, name: &str, dir: &Path) -> Result<bool> {
+        match self.finished(name, dir) {
+            None => Ok(false),
+            Some((hashes, in_log)) => {
+                if !in_log {
+                    self.record(name, dir, hashes)?;
+                }
+                Ok(true)
+            }
+        }
+    }
+
+    /// Puts a unit's file hashes into the stage log (not in a stage-only run).
+    fn record(&mut self, name: &str, dir: &Path, hashes: Vec<FileHash>) -> Result<()> {
+        if self.only.is_some() {
+            return Ok(());
+        }
+        let prefix = format!("{}/", self.rel(dir));
+        let log = self.current(name);
+        log.outputs.retain(|f| !f.path.starts_with(&prefix));
+        log.outputs.extend(hashes);
+        log.outputs.sort();
+        self.save()
     }
 
     /// The logged form of the file `f`: its path relative to `OUT` and its hash.
@@ -319,9 +351,9 @@ impl Ctx {
         })
     }
 
-    /// Logs the files of the finished unit directory `dir` of stage `name`.
+    /// Records the files of the just-finished unit directory `dir` of stage `name`: its
+    /// marker, and the stage log.
     fn unit_finished(&mut self, name: &str, dir: &Path) -> Result<()> {
-        let prefix = format!("{}/", self.rel(dir));
         let hashes = unit_files(dir)
             .iter()
             .map(|f| self.hash(f))
@@ -330,14 +362,7 @@ impl Ctx {
             self.marker(dir),
             serde_json::to_string_pretty(&hashes)?.as_bytes(),
         )?;
-        if self.only.is_some() {
-            return Ok(());
-        }
-        let log = self.current(name);
-        log.outputs.retain(|f| !f.path.starts_with(&prefix));
-        log.outputs.extend(hashes);
-        log.outputs.sort();
-        self.save()
+        self.record(name, dir, hashes)
     }
 
     /// Runs stage `name` unless it is logged complete with the same inputs (the outputs of
@@ -541,8 +566,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                     continue;
                 }
                 let dir = c.models().join(format!("wm-{m}-s{s}"));
-                if c.unit_done("world models", &dir) {
-                    c.unit_finished("world models", &dir)?;
+                if c.unit_done("world models", &dir)? {
                     n.1 += 1;
                     continue;
                 }
@@ -769,10 +793,8 @@ fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
                 }
                 let dir = |stage: &str| c.models().join(format!("wm-{stage}-{m}-s{s}"));
                 let (bc, rl) = (dir("bc"), dir("rl"));
-                let mode = match (c.unit_done(ACTORS, &bc), c.unit_done(ACTORS, &rl)) {
+                let mode = match (c.unit_done(ACTORS, &bc)?, c.unit_done(ACTORS, &rl)?) {
                     (true, true) => {
-                        c.unit_finished(ACTORS, &bc)?;
-                        c.unit_finished(ACTORS, &rl)?;
                         n.1 += 2;
                         continue;
                     }
@@ -816,10 +838,7 @@ fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
                     continue;
                 }
                 let dirs = ["bc", "iql"].map(|algo| c.models().join(format!("{algo}-{m}-s{s}")));
-                if dirs.iter().all(|d| c.unit_done(REACTIVE, d)) {
-                    for d in &dirs {
-                        c.unit_finished(REACTIVE, d)?;
-                    }
+                if c.unit_done(REACTIVE, &dirs[0])? & c.unit_done(REACTIVE, &dirs[1])? {
                     n.1 += 2;
                     continue;
                 }
