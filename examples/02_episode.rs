@@ -26,6 +26,7 @@ fn main() -> anyhow::Result<()> {
         &c,
         RunOptions {
             trajectory: true,
+            teaching_view: true,
             ..Default::default()
         },
     )?;
@@ -53,6 +54,7 @@ fn main() -> anyhow::Result<()> {
             label: "FFB".into(),
             trajectory: t,
             record: &ep.record,
+            ghost: None,
         }],
     )
     .map_err(anyhow::Error::msg)?;

@@ -4,7 +4,7 @@
 //! conditions of each domain as a table.
 use anyhow::Result;
 use clap::Args;
-use vtlift_eval::explorer::episodes_page;
+use vtlift_eval::explorer::{episodes_page, run_for_page};
 use vtlift_sim::condition::study_test_conditions;
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, RunOptions};
@@ -88,13 +88,9 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let mut runs = Vec::new();
     for m in &methods {
         let mut p = m.policy().map_err(anyhow::Error::msg)?;
-        let opts = RunOptions {
-            trajectory: true,
-            ..Default::default()
-        };
         runs.push((
             vtlift_eval::table1::label(&m.group),
-            run_episode(&mut env, p.as_mut(), &c, opts)?,
+            run_for_page(&mut env, p.as_mut(), &c, &m.group).map_err(anyhow::Error::msg)?,
         ));
     }
     let labels: Vec<&str> = runs.iter().map(|(l, _)| l.as_str()).collect();

@@ -182,6 +182,7 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
         &c,
         RunOptions {
             trajectory: want_traj,
+            teaching_view: a.html.is_some(),
             group: Some(m.group.clone()),
             ..Default::default()
         },
@@ -202,6 +203,7 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
                 label: ep.record.method.clone(),
                 trajectory: t,
                 record: &ep.record,
+                ghost: None,
             }],
         )
         .map_err(anyhow::Error::msg)?;

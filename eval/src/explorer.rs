@@ -7,10 +7,11 @@
 //! Opening the page with `?selftest` runs a built-in check (every canvas drew, moving the
 //! slider to step 100 moves the cursor and changes the frame, no script error) and writes
 //! its verdict into an element `id="selftest"`: `pass` or `fail: <what failed>`.
-use crate::frames::png_bytes;
+use crate::frames::{png_bytes, png_rgb};
 use serde_json::{json, Value};
 use vtlift_sim::episode::{EpisodeRecord, Trajectory};
 use vtlift_sim::protocol::{phase, FORCE_BUDGET_N, LIFT_HEIGHT_M};
+use vtlift_sim::view::TEACHING_SIZE;
 
 /// One episode on the page: a label (e.g. the method), its trajectory (rendered, with
 /// substeps) and its record (outcomes).
@@ -21,6 +22,9 @@ pub struct ExplorerEpisode<'a> {
     pub trajectory: &'a Trajectory,
     /// Its outcomes.
     pub record: &'a EpisodeRecord,
+    /// Another episode of the page (by index) whose forces and height this one's charts draw
+    /// faded beneath its own: the same condition on the other engine, say.
+    pub ghost: Option<usize>,
 }
 
 /// Standard base64 (RFC 4648, with padding).
@@ -61,11 +65,28 @@ fn episode_json(e: &ExplorerEpisode<'_>) -> Result<Value, String> {
                 .map(|png| base64(&png))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let (mut f1, mut f2) = (Vec::new(), Vec::new());
+    let teach = t
+        .teaching_frames
+        .iter()
+        .map(|rgb| png_rgb(rgb, TEACHING_SIZE, TEACHING_SIZE).map(|png| base64(&png)))
+        .collect::<Result<Vec<_>, _>>()?;
+    // Per substep: [F1 normal, F1 t1, F1 t2, F2 normal, F2 t1, F2 t2] as six series.
+    let mut forces: [Vec<f64>; 6] = Default::default();
     for step in &t.substeps {
         for s in step {
-            f1.push(r(s.tactile[0], 3));
-            f2.push(r(s.tactile[3], 3));
+            for (k, series) in forces.iter_mut().enumerate() {
+                series.push(r(s.tactile[k], 3));
+            }
+        }
+    }
+    let [f1, f1t1, f1t2, f2, f2t1, f2t2] = forces;
+    // The shadow policy's replies on the action grid (null where it was not asked).
+    let mut shadow = [vec![None; t.actions.len()], vec![None; t.actions.len()]];
+    for (step, a) in &t.shadow_actions {
+        for k in 0..2 {
+            if let Some(slot) = shadow[k].get_mut(*step) {
+                *slot = Some(r(a[k], 3));
+            }
         }
     }
     // Selector decisions: [t, [[worst peak, 5-step height, feasible], …], chosen, fallback].
@@ -98,6 +119,14 @@ fn episode_json(e: &ExplorerEpisode<'_>) -> Result<Value, String> {
         "frames": frames,
         "f1": f1,
         "f2": f2,
+        "f1t1": f1t1,
+        "f1t2": f1t2,
+        "f2t1": f2t1,
+        "f2t2": f2t2,
+        "teach": teach,
+        "teach_size": TEACHING_SIZE,
+        "shadow": (!t.shadow_actions.is_empty()).then(|| json!({"vertical": shadow[0], "gripper": shadow[1]})),
+        "ghost": e.ghost,
         "substeps": t.substeps.first().map_or(0, |s| s.len()),
         "height": t.observations.iter().map(|o| r(o.height, 4)).collect::<Vec<_>>(),
         "vertical": t.actions.iter().map(|a| r(a[2], 3)).collect::<Vec<_>>(),
@@ -128,6 +157,12 @@ pub fn explorer_html(title: &str, episodes: &[ExplorerEpisode<'_>]) -> Result<St
     if episodes.is_empty() {
         return Err("the explorer needs at least one episode".into());
     }
+    if let Some(e) = episodes
+        .iter()
+        .find(|e| e.ghost.is_some_and(|g| g >= episodes.len()))
+    {
+        return Err(format!("{}: its ghost episode is not on the page", e.label));
+    }
     let data: Vec<Value> = episodes
         .iter()
         .map(episode_json)
@@ -136,6 +171,9 @@ pub fn explorer_html(title: &str, episodes: &[ExplorerEpisode<'_>]) -> Result<St
         "title": title,
         "lift_m": LIFT_HEIGHT_M,
         "budget_default": FORCE_BUDGET_N,
+        "arrow_m_per_n": vtlift_sim::view::ARROW_M_PER_N,
+        "friction_arrow_m_per_n": vtlift_sim::view::FRICTION_ARROW_M_PER_N,
+        "shadow_label": SHADOW_LABEL,
         "phases": ["approach", "grasp", "probe", "lift", "hold", "lowering"],
         "episodes": data,
     });
@@ -150,16 +188,64 @@ pub fn explorer_html(title: &str, episodes: &[ExplorerEpisode<'_>]) -> Result<St
 
 const TEMPLATE: &str = include_str!("explorer.html");
 
+/// What a page calls [`vtlift_sim::episode::Trajectory::shadow_actions`]: the fixed reactive
+/// controller asked in the learned policy's states.
+pub const SHADOW_LABEL: &str = "reactive base in the same state";
+
+/// Runs `policy` on `condition` as an explorer page shows it: with its trajectory, the camera,
+/// the teaching close-up and, for a learned policy (group neither fixed nor model-assisted),
+/// the reactive base asked in the same states ([`SHADOW_LABEL`]).
+pub fn run_for_page(
+    env: &mut vtlift_sim::env::LiftEnv,
+    policy: &mut dyn vtlift_sim::policy::Policy,
+    condition: &vtlift_sim::condition::Condition,
+    group: &str,
+) -> Result<vtlift_sim::episode::Episode, String> {
+    use vtlift_sim::policy;
+    let learned = !policy::FIXED_METHODS.contains(&group) && !group.starts_with("model");
+    let mut shadow = learned.then(|| policy::fixed("reactive").expect("a fixed controller"));
+    let opts = vtlift_sim::episode::RunOptions {
+        trajectory: true,
+        teaching_view: true,
+        group: Some(group.to_string()),
+        shadow: shadow.as_deref_mut().map(|p| p as &mut dyn policy::Policy),
+        ..Default::default()
+    };
+    vtlift_sim::episode::run_episode(env, policy, condition, opts).map_err(|e| e.to_string())
+}
+
 /// [`explorer_html`] of labelled episodes run with `trajectory: true` (an episode without
 /// its trajectory is an error naming it).
 pub fn episodes_page(
     title: &str,
     runs: &[(String, vtlift_sim::episode::Episode)],
 ) -> Result<String, String> {
+    page_of(title, runs, false)
+}
+
+/// [`episodes_page`] of pairs — runs 2k and 2k + 1 are the same policy and condition on two
+/// engines — each drawing its partner's forces and height faded beneath its own.
+pub fn paired_page(
+    title: &str,
+    runs: &[(String, vtlift_sim::episode::Episode)],
+) -> Result<String, String> {
+    if runs.len() % 2 == 1 {
+        return Err(format!("{} runs cannot be paired", runs.len()));
+    }
+    page_of(title, runs, true)
+}
+
+fn page_of(
+    title: &str,
+    runs: &[(String, vtlift_sim::episode::Episode)],
+    paired: bool,
+) -> Result<String, String> {
     let eps = runs
         .iter()
-        .map(|(label, e)| {
+        .enumerate()
+        .map(|(k, (label, e))| {
             Ok(ExplorerEpisode {
+                ghost: paired.then_some(k ^ 1),
                 label: label.clone(),
                 trajectory: e.trajectory.as_ref().ok_or_else(|| {
                     format!("{label}: the episode was run without its trajectory")
@@ -252,13 +338,7 @@ pub fn write_run_report(
                 continue;
             };
             let mut p = m.policy()?;
-            let opts = vtlift_sim::episode::RunOptions {
-                trajectory: true,
-                group: Some(m.group.clone()),
-                ..Default::default()
-            };
-            let ep = vtlift_sim::episode::run_episode(&mut env, p.as_mut(), &c, opts)
-                .map_err(|e| e.to_string())?;
+            let ep = run_for_page(&mut env, p.as_mut(), &c, &m.group)?;
             let mut label = crate::table1::label(&m.group);
             if ep.record.trajectory_hash != stored.trajectory_hash {
                 label.push_str(" (re-run differs from the stored record)");

@@ -4,9 +4,20 @@ use vtlift_sim::env::IMAGE_SIZE;
 
 /// Encodes one 64 × 64 RGB image (row 0 on top) as PNG bytes.
 pub fn png_bytes(rgb: &[u8]) -> Result<Vec<u8>, String> {
+    png_rgb(rgb, IMAGE_SIZE, IMAGE_SIZE)
+}
+
+/// Encodes a `width × height` RGB image (row 0 on top) as PNG bytes.
+pub fn png_rgb(rgb: &[u8], width: usize, height: usize) -> Result<Vec<u8>, String> {
+    if rgb.len() != width * height * 3 {
+        return Err(format!(
+            "an image of {} bytes is not {width} × {height} RGB",
+            rgb.len()
+        ));
+    }
     let mut out = Vec::new();
     {
-        let mut enc = png::Encoder::new(&mut out, IMAGE_SIZE as u32, IMAGE_SIZE as u32);
+        let mut enc = png::Encoder::new(&mut out, width as u32, height as u32);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         let mut w = enc.write_header().map_err(|e| e.to_string())?;

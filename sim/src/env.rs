@@ -97,6 +97,9 @@ impl Observation {
 pub struct LiftEnv {
     sim: Sim,
     renderer: Option<Renderer>,
+    /// The teaching close-up ([`LiftEnv::set_teaching_view`]); its camera is placed at reset.
+    teacher: Option<Renderer>,
+    teaching: bool,
     scene_buf: Vec<crate::render::Primitive>,
     statics: Vec<crate::render::Primitive>,
     condition: Option<Condition>,
@@ -117,6 +120,8 @@ impl LiftEnv {
         LiftEnv {
             sim,
             renderer: render.then(|| Renderer::new(view::study_camera())),
+            teacher: None,
+            teaching: false,
             scene_buf: Vec::new(),
             statics: view::static_primitives(),
             condition: None,
@@ -140,9 +145,23 @@ impl LiftEnv {
         }
     }
 
+    /// Turns the teaching close-up on or off ([`LiftEnv::render_teaching`]; physics is
+    /// unaffected). It takes effect at the next reset, which places its camera.
+    pub fn set_teaching_view(&mut self, on: bool) {
+        self.teaching = on;
+        self.teacher = None;
+    }
+
     /// Resets to `condition` and returns obs\[0\].
     pub fn reset(&mut self, condition: &Condition) -> Result<Observation> {
         self.sim.reset(condition)?;
+        self.teacher = self.teaching.then(|| {
+            let [p1, p2] = self.sim.pad_centres();
+            let start = self.sim.backend().cube_pose().translation.vector;
+            let mut r = Renderer::new(view::teaching_camera(&start, &(p2 - p1).normalize()));
+            r.set_supersample(2);
+            r
+        });
         self.condition = Some(condition.clone());
         self.script = Some(Script::new(condition));
         self.t = 0;
@@ -247,6 +266,22 @@ impl LiftEnv {
         self.scene_buf
             .push(view::cube_primitive(cond, self.sim.backend().cube_pose()));
         Some(renderer.render(&self.scene_buf).rgb)
+    }
+
+    /// The teaching close-up of the current state ([`view::TEACHING_SIZE`]² RGB, row 0 on
+    /// top) with each finger's normal and friction force on the box drawn as arrows
+    /// ([`view::draw_force_arrows`]), if the teaching view is on.
+    pub fn render_teaching(&mut self) -> Option<Vec<u8>> {
+        let cond = self.condition.as_ref()?;
+        let teacher = self.teacher.as_mut()?;
+        let mut scene = self.statics.clone();
+        let kin = self.sim.kinematics();
+        view::push_robot(self.sim.model(), &kin, &mut scene);
+        scene.push(view::cube_primitive(cond, self.sim.backend().cube_pose()));
+        let mut img = teacher.render(&scene);
+        let pads = self.sim.pad_centres();
+        view::draw_force_arrows(&mut img, teacher, &pads, &self.sim.tactile().values);
+        Some(img.rgb)
     }
 
     fn observe(&mut self, reward: f64) -> Observation {

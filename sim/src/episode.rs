@@ -40,6 +40,13 @@ pub struct Trajectory {
     /// `(t, decision)` for every active action whose policy reported one
     /// ([`Policy::last_decision`]); not part of MCAP recordings.
     pub decisions: Vec<(usize, serde_json::Value)>,
+    /// The teaching close-ups of obs\[0\]..=obs\[150\] with force arrows
+    /// ([`LiftEnv::render_teaching`]), when [`RunOptions::teaching_view`] asked for them; not
+    /// part of MCAP recordings.
+    pub teaching_frames: Vec<Vec<u8>>,
+    /// `(t, [a₂, a₆])` at every active action: what [`RunOptions::shadow`] would have done in
+    /// the same state (never executed); empty without one. Not part of MCAP recordings.
+    pub shadow_actions: Vec<(usize, [f64; 2])>,
 }
 
 /// One line of `episodes.jsonl`: identity, outcomes and counters of one execution.
@@ -96,6 +103,13 @@ pub struct RunOptions<'a> {
     pub group: Option<String>,
     /// With `trajectory`, skip the camera (substep forces and numeric observations only).
     pub no_images: bool,
+    /// With `trajectory`, also render the teaching close-up with force arrows at every
+    /// observation ([`Trajectory::teaching_frames`]).
+    pub teaching_view: bool,
+    /// With `trajectory`, a second policy asked at every query with the same input as the
+    /// executed one (its replies are recorded in [`Trajectory::shadow_actions`], never
+    /// executed): e.g. the reactive base beside a learned actor.
+    pub shadow: Option<&'a mut dyn Policy>,
     /// Further inputs that shape the run (e.g. a stress bank's fingerprint), recorded in
     /// [`Provenance::extra`].
     pub extra_provenance: std::collections::BTreeMap<String, String>,
@@ -160,8 +174,15 @@ pub fn run_episode(
 ) -> Result<Episode> {
     let name = policy.name();
     env.set_render(policy.needs_rgb() || (opts.trajectory && !opts.no_images));
+    env.set_teaching_view(opts.trajectory && opts.teaching_view);
     policy.reset();
+    let mut shadow = opts.shadow.take().filter(|_| opts.trajectory);
+    if let Some(s) = shadow.as_deref_mut() {
+        s.reset();
+    }
+    let mut shadow_actions = Vec::new();
     let mut obs = vec![env.reset(condition)?];
+    let mut teaching_frames: Vec<Vec<u8>> = env.render_teaching().into_iter().collect();
     let mut actions = Vec::with_capacity(HORIZON);
     let mut substeps = Vec::with_capacity(if opts.trajectory { HORIZON } else { 0 });
     let mut history = History::new();
@@ -178,12 +199,19 @@ pub fn run_episode(
             }
             history.push(frame);
             let active = t >= TAKEOVER;
-            let reply = policy.act(&PolicyInput {
+            let input = PolicyInput {
                 t,
                 control_active: active,
                 history: &history,
                 script_action: &script,
-            })?;
+            };
+            let reply = policy.act(&input)?;
+            if let Some(s) = shadow.as_deref_mut() {
+                let r = s.act(&input)?;
+                if active {
+                    shadow_actions.push((t, r.action));
+                }
+            }
             if active {
                 if opts.trajectory {
                     if let Some(d) = policy.last_decision() {
@@ -215,6 +243,7 @@ pub fn run_episode(
         if opts.trajectory {
             substeps.push(forces);
         }
+        teaching_frames.extend(env.render_teaching());
         actions.push(action);
         obs.push(next);
     }
@@ -252,6 +281,9 @@ pub fn run_episode(
         substeps,
         provenance: record.provenance.clone(),
         decisions,
+        teaching_frames,
+        shadow_actions,
     });
+    env.set_teaching_view(false);
     Ok(Episode { record, trajectory })
 }

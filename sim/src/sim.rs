@@ -181,14 +181,18 @@ impl Sim {
 
     fn update_tactile(&mut self) {
         self.backend.cube_contacts(&mut self.contacts);
-        let kin = self.kinematics();
-        let [p1, p2] = self
-            .pads
-            .map(|(l, off)| (kin.pose(l) * off).translation.vector);
+        let [p1, p2] = self.pad_centres();
         self.tactile = tactile::compute(&self.contacts, &p1, &p2);
         for k in 0..2 {
             self.peak[k] = self.peak[k].max(self.tactile.normal(k));
         }
+    }
+
+    /// World centres of the two pads (m), the points the tactile basis is built from.
+    pub fn pad_centres(&self) -> [Vector3<f64>; 2] {
+        let kin = self.kinematics();
+        self.pads
+            .map(|(l, off)| (kin.pose(l) * off).translation.vector)
     }
 
     /// The latest tactile reading (after the last substep).

@@ -132,3 +132,80 @@ pub fn cube_primitive(condition: &Condition, pose: Isometry3<f64>) -> Primitive 
         CUBE_RGB,
     )
 }
+
+/// Side of the square teaching view (pixels).
+pub const TEACHING_SIZE: usize = 144;
+/// Normal-force arrow length per newton in the teaching view (m/N): the 8 N budget is 4 cm.
+pub const ARROW_M_PER_N: f64 = 0.005;
+/// Friction-force arrow length per newton (m/N): four times the normal scale, since the
+/// friction that carries a 0.06–0.5 kg box is 0.3–2.5 N per finger.
+pub const FRICTION_ARROW_M_PER_N: f64 = 0.02;
+
+/// The teaching close-up for one episode: 0.32 m from a point 7 cm above the box's start,
+/// looking across the fingers' closing axis `n` (world) from 10° above, on the side of the
+/// study's camera; 144 × 144 pixels, fovy 36° (about 0.2 m tall at the box). Fixed for the
+/// episode so the lift shows.
+pub fn teaching_camera(box_start: &Vector3<f64>, n: &Vector3<f64>) -> Camera {
+    let target = box_start + Vector3::new(0.0, 0.0, 0.07);
+    let mut side = Vector3::new(-n.y, n.x, 0.0);
+    if side.norm() < 1e-6 {
+        side = Vector3::x();
+    }
+    let mut side = side.normalize();
+    let study = Vector3::new(0.48, -0.48, 0.0);
+    if side.dot(&study) < 0.0 {
+        side = -side;
+    }
+    let (c, s) = (10f64.to_radians().cos(), 10f64.to_radians().sin());
+    let eye = target + 0.32 * (side * c + Vector3::z() * s);
+    Camera::look_at(
+        eye.into(),
+        target.into(),
+        36.0,
+        TEACHING_SIZE,
+        TEACHING_SIZE,
+    )
+}
+
+/// Finger colours of the teaching view's arrows, as the explorer's charts draw them:
+/// normal force, then friction force on the box.
+pub const ARROW_RGB: [[[u8; 3]; 2]; 2] = [
+    [[214, 39, 40], [255, 127, 14]],
+    [[31, 119, 180], [23, 190, 207]],
+];
+
+/// Draws each finger's force on the box over `img` (rendered by `renderer`): the normal force
+/// along the closing axis, ending at the pad centre `pads[k]`, and from there the friction
+/// force (t1, t2 components of `tactile`) at [`ARROW_M_PER_N`] and
+/// [`FRICTION_ARROW_M_PER_N`].
+pub fn draw_force_arrows(
+    img: &mut crate::render::Image,
+    renderer: &crate::render::Renderer,
+    pads: &[Vector3<f64>; 2],
+    tactile: &[f64; 6],
+) {
+    use crate::render::overlay::arrow;
+    let [n, t1, t2] = crate::tactile::basis(&pads[0], &pads[1]);
+    let px = |p: Vector3<f64>| renderer.project(p.into()).map(|(x, y, _)| (x, y));
+    for k in 0..2 {
+        let f = &tactile[3 * k..3 * k + 3];
+        let inward = if k == 0 { n } else { -n };
+        let normal = inward * f[0];
+        let shear = t1 * f[1] + t2 * f[2];
+        // The push ends at the pad (as a force is drawn at its point of application); the
+        // friction starts there.
+        let push = normal * ARROW_M_PER_N;
+        for (from, to, rgb) in [
+            (pads[k] - push, pads[k], ARROW_RGB[k][0]),
+            (
+                pads[k],
+                pads[k] + shear * FRICTION_ARROW_M_PER_N,
+                ARROW_RGB[k][1],
+            ),
+        ] {
+            if let (Some(a), Some(b)) = (px(from), px(to)) {
+                arrow(img, a, b, rgb, 2.0, 6.0);
+            }
+        }
+    }
+}

@@ -66,6 +66,8 @@ pub(crate) fn fake_trajectory(id: &str, split: &str, base: f64) -> Trajectory {
         substeps,
         provenance: None,
         decisions: Vec::new(),
+        teaching_frames: Vec::new(),
+        shadow_actions: Vec::new(),
     }
 }
 

@@ -560,6 +560,8 @@ fn decode(bytes: &[u8], path: &Path, keep_images: bool) -> Result<(Trajectory, R
         substeps,
         provenance: header.provenance,
         decisions: Vec::new(),
+        teaching_frames: Vec::new(),
+        shadow_actions: Vec::new(),
     };
     Ok((traj, summary))
 }

@@ -46,6 +46,7 @@
 
 pub mod camera;
 pub mod mesh;
+pub mod overlay;
 mod raster;
 #[cfg(test)]
 mod tests;
