@@ -1,7 +1,8 @@
 //! `vtlift demo`: the teaching entry point. Script, FFB and reactive+guard on one study
-//! condition, written as one episode-explorer page (camera, per-finger substep forces against
-//! the 8 N budget, height, actions), plus the fixed controllers' outcomes on the first study
-//! conditions of each domain as a table.
+//! condition, written as one episode-explorer page (camera, a close-up with force arrows,
+//! per-finger substep forces against the 8 N budget, height, actions), plus the fixed
+//! controllers' outcomes on the first study conditions of each domain as a table. With
+//! `--backend mujoco` the page shows every controller on both engines, paired.
 use anyhow::Result;
 use clap::Args;
 use vtlift_eval::explorer::{episodes_page, run_for_page};
@@ -83,8 +84,25 @@ pub fn run(args: DemoArgs) -> Result<()> {
     }
     println!("J: strict lift and whole-episode peak <= 8 N; L: 10 observations at >= 0.10 m before lowering; V: peak > 8 N.");
 
-    // The teaching page: the explored controllers on one condition, in sync.
-    // `run_episode` turns the camera on for episodes that keep their trajectory.
+    // The teaching page: the explored controllers on one condition, in sync; with MuJoCo,
+    // each on both engines, the other engine's forces drawn faded beneath.
+    let path = args.out.join("index.html");
+    if kind.kind == vtlift_sim::backend::BackendKind::Mujoco {
+        let title = format!(
+            "vtlift demo: rapier vs MuJoCo, {} on {}",
+            methods
+                .iter()
+                .map(|m| vtlift_eval::table1::label(&m.group))
+                .collect::<Vec<_>>()
+                .join(", "),
+            c.episode_id
+        );
+        let html = vtlift_eval::explorer::engines_page(&title, &methods, &c, &kind.rapier)
+            .map_err(anyhow::Error::msg)?;
+        vtlift_files::write_atomic(&path, html.as_bytes())?;
+        println!("Open {} in a browser (offline, one file).", path.display());
+        return Ok(());
+    }
     let mut runs = Vec::new();
     for m in &methods {
         let mut p = m.policy().map_err(anyhow::Error::msg)?;
@@ -101,7 +119,6 @@ pub fn run(args: DemoArgs) -> Result<()> {
         kind.name()
     );
     let html = episodes_page(&title, &runs).map_err(anyhow::Error::msg)?;
-    let path = args.out.join("index.html");
     vtlift_files::write_atomic(&path, html.as_bytes())?;
     println!("Open {} in a browser (offline, one file).", path.display());
     Ok(())

@@ -24,6 +24,13 @@ pub struct DiffArgs {
     /// rapier settings as JSON (see `vtlift eval --help`); MuJoCo runs robosuite's scene.
     #[arg(long, value_name = "FILE")]
     pub rapier_params: Option<PathBuf>,
+    /// Also write an explorer page: every method on `--explore` on both engines, paired,
+    /// each drawing the other engine's forces and height faded beneath its own.
+    #[arg(long, value_name = "FILE.html")]
+    pub html: Option<PathBuf>,
+    /// The study test condition of the `--html` page, as DOMAIN:INDEX.
+    #[arg(long, default_value = "id:4")]
+    pub explore: String,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -47,6 +54,13 @@ pub fn run(a: DiffArgs) -> Result<()> {
     vtlift_files::check_output_dir(&a.out)?;
     let ms = vtlift_eval::methods::resolve(&a.methods)?;
     let conds = vtlift_eval::conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
+    let explore = match &a.html {
+        Some(p) => {
+            vtlift_files::check_output_file(p)?;
+            Some(crate::sim_cmd::parse_condition_ref(&a.explore)?)
+        }
+        None => None,
+    };
     let t0 = std::time::Instant::now();
     let s =
         vtlift_eval::diff::run_diff(&rapier, &ms, &conds, &a.out, a.threads, a.traces, !a.quiet)
@@ -56,6 +70,13 @@ pub fn run(a: DiffArgs) -> Result<()> {
         s.episodes,
         t0.elapsed().as_secs_f64()
     );
+    if let (Some(path), Some(c)) = (&a.html, &explore) {
+        let title = format!("vtlift diff: rapier vs MuJoCo on {}", c.episode_id);
+        let html = vtlift_eval::explorer::engines_page(&title, &ms, c, &rapier)
+            .map_err(anyhow::Error::msg)?;
+        vtlift_files::write_atomic(path, html.as_bytes())?;
+        eprintln!("wrote {}", path.display());
+    }
     println!("{}", serde_json::to_string_pretty(&s)?);
     Ok(())
 }

@@ -175,18 +175,26 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
         .context("no method given")?;
     let mut env = LiftEnv::new(a.engine.engine()?, false)?;
     let mut p = m.policy().map_err(anyhow::Error::msg)?;
+    for f in a.record.iter().chain(&a.html) {
+        vtlift_files::check_output_file(f)?;
+    }
     let want_traj = a.record.is_some() || a.frames.is_some() || a.html.is_some();
-    let ep = run_episode(
-        &mut env,
-        p.as_mut(),
-        &c,
-        RunOptions {
-            trajectory: want_traj,
-            teaching_view: a.html.is_some(),
-            group: Some(m.group.clone()),
-            ..Default::default()
-        },
-    )?;
+    // A page gets the close-up and, for a learned policy, the reactive base beside it.
+    let ep = if a.html.is_some() {
+        vtlift_eval::explorer::run_for_page(&mut env, p.as_mut(), &c, &m.group)
+            .map_err(anyhow::Error::msg)?
+    } else {
+        run_episode(
+            &mut env,
+            p.as_mut(),
+            &c,
+            RunOptions {
+                trajectory: want_traj,
+                group: Some(m.group.clone()),
+                ..Default::default()
+            },
+        )?
+    };
     if let (Some(path), Some(t)) = (&a.record, &ep.trajectory) {
         vtlift_sim::record::write_mcap(t, path)?;
         eprintln!("recorded {}", path.display());

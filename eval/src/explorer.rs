@@ -1,8 +1,11 @@
 //! The episode explorer: one self-contained HTML page (inline JS and CSS, no network) that
-//! plays recorded episodes side by side — the policy's camera frame, per-finger normal forces
-//! at every 0.002 s substep against the force budget with the protocol's phases and the
-//! running peak, the box height against the strict-lift threshold, and the two controlled
-//! actions — under one time slider.
+//! plays recorded episodes side by side — the policy's camera frame, a teaching close-up with
+//! each finger's force on the box as arrows, per-finger normal and friction forces at every
+//! 0.002 s substep against the force budget with the protocol's phases and the running peak,
+//! the box height against the strict-lift threshold, the two controlled actions (with the
+//! reactive base's replies beside a learned policy), the selector's candidates — under one
+//! time slider. Paired pages ([`paired_page`], [`engines_page`]) draw each episode's partner
+//! (the same condition on the other engine) faded beneath it.
 //!
 //! Opening the page with `?selftest` runs a built-in check (every canvas drew, moving the
 //! slider to step 100 moves the cursor and changes the frame, no script error) and writes
@@ -214,6 +217,39 @@ pub fn run_for_page(
     vtlift_sim::episode::run_episode(env, policy, condition, opts).map_err(|e| e.to_string())
 }
 
+/// Every method of `methods` on `condition` on both engines — rapier with `rapier`'s settings
+/// and MuJoCo with robosuite's scene — as one [`paired_page`]: each method's rapier and MuJoCo
+/// runs side by side, each drawing the other's forces and height faded beneath its own.
+pub fn engines_page(
+    title: &str,
+    methods: &[crate::methods::Method],
+    condition: &vtlift_sim::condition::Condition,
+    rapier: &vtlift_sim::backend::rapier::RapierParams,
+) -> Result<String, String> {
+    use vtlift_sim::backend::{BackendKind, Engine};
+    let engines = [
+        Engine {
+            kind: BackendKind::Rapier,
+            rapier: rapier.clone(),
+        },
+        Engine::from(BackendKind::Mujoco),
+    ];
+    let mut envs = engines
+        .iter()
+        .map(|e| vtlift_sim::env::LiftEnv::new(e.clone(), true).map_err(|e| e.to_string()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut runs = Vec::new();
+    for m in methods {
+        for (env, e) in envs.iter_mut().zip(&engines) {
+            let mut p = m.policy()?;
+            let ep = run_for_page(env, p.as_mut(), condition, &m.group)?;
+            let label = format!("{} ({})", crate::table1::label(&m.group), e.kind.name());
+            runs.push((label, ep));
+        }
+    }
+    paired_page(title, &runs)
+}
+
 /// [`explorer_html`] of labelled episodes run with `trajectory: true` (an episode without
 /// its trajectory is an error naming it).
 pub fn episodes_page(
@@ -327,24 +363,31 @@ pub fn write_run_report(
     .map_err(|e| e.to_string())?;
     let out = run_dir.join("report");
     vtlift_files::check_output_dir(out.join("episodes")).map_err(|e| e.to_string())?;
-    let mut env = vtlift_sim::env::LiftEnv::new(backend, true).map_err(|e| e.to_string())?;
+    let engine: vtlift_sim::backend::Engine = backend.into();
     let mut links = Vec::new();
     for (id, _, _) in order.iter().take(n) {
+        use rayon::prelude::*;
         let rs = &by_cond[id];
         let c = rs[0].params.clone();
-        let mut runs = Vec::new();
-        for m in &resolved {
-            let Some(stored) = rs.iter().find(|r| r.method == m.name) else {
-                continue;
-            };
-            let mut p = m.policy()?;
-            let ep = run_for_page(&mut env, p.as_mut(), &c, &m.group)?;
-            let mut label = crate::table1::label(&m.group);
-            if ep.record.trajectory_hash != stored.trajectory_hash {
-                label.push_str(" (re-run differs from the stored record)");
-            }
-            runs.push((label, ep));
-        }
+        let jobs: Vec<_> = resolved
+            .iter()
+            .filter_map(|m| Some((m, rs.iter().find(|r| r.method == m.name)?)))
+            .collect();
+        // Each policy's re-run on its own environment, in parallel; the page keeps their order.
+        let runs = jobs
+            .par_iter()
+            .map(|(m, stored)| {
+                let mut env = vtlift_sim::env::LiftEnv::new(engine.clone(), true)
+                    .map_err(|e| e.to_string())?;
+                let mut p = m.policy()?;
+                let ep = run_for_page(&mut env, p.as_mut(), &c, &m.group)?;
+                let mut label = crate::table1::label(&m.group);
+                if ep.record.trajectory_hash != stored.trajectory_hash {
+                    label.push_str(" (re-run differs from the stored record)");
+                }
+                Ok((label, ep))
+            })
+            .collect::<Result<Vec<_>, String>>()?;
         let page = episodes_page(&format!("{id}: every method of the run"), &runs)?;
         let rel = format!("episodes/{id}.html");
         vtlift_files::write_atomic(out.join(&rel), page.as_bytes()).map_err(|e| e.to_string())?;
@@ -358,10 +401,52 @@ pub fn write_run_report(
         .find_map(|l| l.strip_prefix("# "))
         .unwrap_or("vtlift report")
         .to_string();
-    let html = crate::report::html::report_html(&title, &body, &links);
+    let (figures, extra) = run_figures(run_dir, &body)?;
+    let body = body + &extra;
+    let html = crate::report::html::report_html(&title, &body, &figures, &links);
     let path = out.join("index.html");
     vtlift_files::write_atomic(&path, html.as_bytes()).map_err(|e| e.to_string())?;
     Ok(path)
+}
+
+/// The figures of a reproduce folder (Figure 2 from `branches/`) and the Markdown of the
+/// tables the summary leaves out: the stress test's per-policy table (which carries no study
+/// column) when the summary, at a preset that is not evidence, shows no stress table.
+fn run_figures(
+    run_dir: &std::path::Path,
+    summary: &str,
+) -> Result<(Vec<(String, String)>, String), String> {
+    let read = |rel: &str| {
+        let p = run_dir.join(rel);
+        p.exists()
+            .then(|| std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display())))
+            .transpose()
+    };
+    let mut figures = Vec::new();
+    for (rel, caption) in [
+        (
+            "branches/figure2.svg",
+            "**Figure 2** (`branches/figure2.svg`): executed branches, absolute vs action-effect peak-force error per predictor.",
+        ),
+        (
+            "branches/figure2_height.svg",
+            "`branches/figure2_height.svg`: the same for the 5-step height.",
+        ),
+    ] {
+        if let Some(svg) = read(rel)? {
+            figures.push((caption.to_string(), svg));
+        }
+    }
+    let mut extra = String::new();
+    if !summary.contains("## Stress test") {
+        if let Some(t) = read("stress/stress_policies.md")? {
+            extra += &format!(
+                "\n## Stress test per policy (SYNTHETIC residual bank, `stress/`)\n\n{}\n",
+                t.trim_end()
+            );
+        }
+    }
+    Ok((figures, extra))
 }
 
 #[cfg(test)]

@@ -123,6 +123,26 @@ pub fn check_output_dir(dir: impl AsRef<Path>) -> Result<()> {
     Ok(())
 }
 
+/// [`check_output_dir`] for the folder of a single output file `path`, which must not be a
+/// directory itself.
+pub fn check_output_file(path: impl AsRef<Path>) -> Result<()> {
+    let path = path.as_ref();
+    if path.is_dir() {
+        return Err(FileError::Io {
+            op: "check output file",
+            path: path.to_path_buf(),
+            source: io::Error::new(
+                io::ErrorKind::AlreadyExists,
+                "it is a directory, not a file",
+            ),
+        });
+    }
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => check_output_dir(d),
+        _ => check_output_dir("."),
+    }
+}
+
 /// `rel` (a path read from a file inside `dir`) joined onto `dir`, refused unless it is a
 /// plain relative path that stays inside `dir` (no root, no `..`, no drive prefix).
 pub fn resolve_inside(dir: impl AsRef<Path>, rel: &str) -> Result<PathBuf> {

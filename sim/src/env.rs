@@ -158,9 +158,7 @@ impl LiftEnv {
         self.teacher = self.teaching.then(|| {
             let [p1, p2] = self.sim.pad_centres();
             let start = self.sim.backend().cube_pose().translation.vector;
-            let mut r = Renderer::new(view::teaching_camera(&start, &(p2 - p1).normalize()));
-            r.set_supersample(2);
-            r
+            Renderer::new(view::teaching_camera(&start, &(p2 - p1).normalize()))
         });
         self.condition = Some(condition.clone());
         self.script = Some(Script::new(condition));

@@ -523,3 +523,64 @@ fn a_full_disk_names_the_os_error() {
     assert!(matches!(e, RecordError::Io { .. }), "{text}");
     assert!(text.contains("No space left on device"), "{text}");
 }
+
+/// `docs/foxglove/vtlift-episode.json` (the README's Foxglove layout) names only topics a
+/// recording has and message paths its messages carry: every panel would show data.
+#[test]
+fn the_foxglove_layout_shows_fields_a_recording_has() {
+    let layout: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/foxglove/vtlift-episode.json"),
+        )
+        .expect("the layout file"),
+    )
+    .expect("the layout is JSON");
+    let d = dir("foxglove");
+    let bytes = std::fs::read(good_file(&d)).unwrap();
+    // The first message of every topic, as JSON.
+    let mut first: std::collections::BTreeMap<String, serde_json::Value> = Default::default();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if !first.contains_key(&m.channel.topic) {
+            first.insert(
+                m.channel.topic.clone(),
+                serde_json::from_slice(&m.data).unwrap(),
+            );
+        }
+    }
+    let mut checked = 0;
+    let panels = layout["configById"].as_object().expect("configById");
+    for (id, cfg) in panels {
+        if let Some(topic) = cfg["imageMode"]["imageTopic"].as_str() {
+            assert!(first.contains_key(topic), "{id}: no topic {topic}");
+            assert_eq!(first[topic]["encoding"], "rgb8", "{id}");
+            checked += 1;
+        }
+        for p in cfg["paths"].as_array().into_iter().flatten() {
+            let path = p["value"].as_str().expect("a path value");
+            // `/topic/name.field.sub`: the topic is the longest recorded prefix before a dot.
+            let (topic, fields) = first
+                .keys()
+                .filter_map(|t| Some((t, path.strip_prefix(t.as_str())?.strip_prefix('.')?)))
+                .max_by_key(|(t, _)| t.len())
+                .unwrap_or_else(|| panic!("{id}: `{path}` names no recorded topic"));
+            let mut v = &first[topic];
+            for f in fields.split('.') {
+                v = v
+                    .get(f)
+                    .unwrap_or_else(|| panic!("{id}: `{path}`: {topic} has no field `{f}`"));
+            }
+            assert!(v.is_number(), "{id}: `{path}` is not a number: {v}");
+            checked += 1;
+        }
+    }
+    // Every panel is placed in the layout tree.
+    let tree = layout["layout"].to_string();
+    for id in panels.keys() {
+        assert!(
+            tree.contains(&format!("\"{id}\"")),
+            "{id} is not in the layout"
+        );
+    }
+    assert!(checked >= 12, "only {checked} paths checked");
+}

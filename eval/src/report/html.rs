@@ -116,9 +116,33 @@ pub fn markdown_to_html(md: &str) -> String {
     html
 }
 
-/// The report page: `body_md` (the run's summary) as HTML, and links to explorer pages
-/// (`(href, label)`), with a `?selftest` that checks every table and link is there.
-pub fn report_html(title: &str, body_md: &str, explorers: &[(String, String)]) -> String {
+/// The report page: `body_md` (the run's summary) as HTML, the run's own SVG figures inline
+/// (`(caption, svg)`), and links to explorer pages (`(href, label)`), with a `?selftest` that
+/// checks every table, figure and link is there.
+pub fn report_html(
+    title: &str,
+    body_md: &str,
+    figures: &[(String, String)],
+    explorers: &[(String, String)],
+) -> String {
+    let mut figure_section = String::new();
+    if !figures.is_empty() {
+        figure_section.push_str("<h2 id=\"figures\">Figures</h2>\n");
+    }
+    for (caption, svg) in figures {
+        // The SVG is vtlift's own; only its XML declaration is dropped to inline it.
+        let svg = svg
+            .trim_start()
+            .strip_prefix("<?xml")
+            .map_or(svg.as_str(), |rest| {
+                rest.split_once("?>").map_or(rest, |(_, body)| body)
+            });
+        figure_section.push_str(&format!(
+            "<figure class=\"run\">{}<figcaption>{}</figcaption></figure>\n",
+            svg.trim(),
+            inline(caption)
+        ));
+    }
     let mut links = String::new();
     for (href, label) in explorers {
         links.push_str(&format!(
@@ -144,11 +168,14 @@ th:first-child, td:first-child {{ text-align: left; }}
 tr:nth-child(even) td {{ background: #f6f8fa; }}
 blockquote {{ border-left: 4px solid #c00; margin: 8px 0; padding: 4px 12px; background: #fff3f3; }}
 code {{ background: #eee; padding: 0 3px; }}
+figure.run {{ display: inline-block; margin: 8px 16px 8px 0; background: #fff; border: 1px solid #ddd; padding: 6px; }}
+figure.run svg {{ max-width: 100%; height: auto; }}
+figcaption {{ font-size: 12px; color: #555; max-width: 720px; }}
 #selftest {{ font-family: monospace; color: #777; }}
 </style></head>
 <body>
 {body}
-{explorer_section}<div id="selftest"></div>
+{figure_section}{explorer_section}<div id="selftest"></div>
 <script>
 "use strict";
 if (location.search.includes("selftest")) {{
@@ -156,6 +183,9 @@ if (location.search.includes("selftest")) {{
   if (document.querySelectorAll("table").length === 0) fails.push("no table");
   for (const t of document.querySelectorAll("table")) if (t.rows.length < 2) fails.push("an empty table");
   if (document.querySelectorAll("a.explorer").length !== {n}) fails.push("explorer links missing");
+  const figs = document.querySelectorAll("figure.run svg");
+  if (figs.length !== {nf}) fails.push("figures missing");
+  for (const f of figs) if (!(f.getBoundingClientRect().width > 0)) fails.push("a figure has no size");
   document.getElementById("selftest").textContent = fails.length ? "fail: " + fails.join("; ") : "pass";
 }}
 </script>
@@ -164,6 +194,7 @@ if (location.search.includes("selftest")) {{
         title = escape(title),
         body = markdown_to_html(body_md),
         n = explorers.len(),
+        nf = figures.len(),
     )
 }
 
