@@ -61,7 +61,85 @@ enum BenchWhat {
         /// Worker threads (0: all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// The JSON that `../shared/bench/torch_wm_bench.py --json FILE` wrote in the same
+        /// sitting: adds `vs_torch`, this run's median rates over PyTorch's.
+        #[arg(long, value_name = "FILE")]
+        torch: Option<std::path::PathBuf>,
     },
+}
+
+/// The three rates compared with the torch script: (name, path in vtlift's report, path in
+/// the script's JSON).
+const TORCH_RATES: [(&str, &[&str], &[&str]); 3] = [
+    (
+        "wm_train",
+        &["wm_train", "per_s_median"],
+        &["wm_train", "per_s_median"],
+    ),
+    (
+        "iql_update",
+        &["iql_update", "per_s_median"],
+        &["iql_update", "per_s_median"],
+    ),
+    (
+        "wm_encoder_images",
+        &["encoder_fwd", "wm_encoder", "per_s_median"],
+        &["encoder_fwd", "wm_encoder", "images_per_s_median"],
+    ),
+];
+
+fn at<'a>(v: &'a Value, keys: &[&str]) -> Option<&'a Value> {
+    keys.iter().try_fold(v, |v, k| v.get(*k))
+}
+
+/// Reads the JSON of `torch_wm_bench.py --json FILE`; an error unless it holds a rate.
+fn read_torch(path: &std::path::Path) -> Result<Value> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| anyhow::anyhow!("--torch {}: {e}", path.display()))?;
+    let t: Value = serde_json::from_str(&text).map_err(|e| {
+        anyhow::anyhow!(
+            "--torch {}: not the torch script's JSON: {e}",
+            path.display()
+        )
+    })?;
+    if !TORCH_RATES
+        .iter()
+        .any(|(_, _, theirs)| at(&t, theirs).is_some_and(Value::is_number))
+    {
+        anyhow::bail!(
+            "--torch {}: none of wm_train, iql_update, encoder_fwd.wm_encoder in it",
+            path.display()
+        );
+    }
+    Ok(t)
+}
+
+/// `vs_torch`: vtlift's median rates over the torch script's `t` (read from `path`).
+fn vs_torch(ours: &Value, t: &Value, path: &std::path::Path) -> Value {
+    let mut out = serde_json::Map::new();
+    out.insert("reference".into(), json!(path.display().to_string()));
+    // The script's `env`: torch version, its own SIMD level (`cpu_capability`), threads.
+    if let Some(env) = t.get("env") {
+        out.insert("torch_env".into(), env.clone());
+        if env.get("threads") != ours.get("threads") {
+            out.insert(
+                "warning".into(),
+                json!("the reference ran with another thread count"),
+            );
+        }
+    }
+    for (name, mine, theirs) in TORCH_RATES {
+        if let (Some(a), Some(b)) = (
+            at(ours, mine).and_then(Value::as_f64),
+            at(t, theirs).and_then(Value::as_f64),
+        ) {
+            out.insert(
+                name.into(),
+                json!({"vtlift_per_s": a, "torch_per_s": b, "ratio": a / b}),
+            );
+        }
+    }
+    Value::Object(out)
 }
 
 /// The CPU's model name (from /proc/cpuinfo) and the NN kernels' SIMD level, for every figure.
@@ -265,9 +343,15 @@ pub fn run(args: BenchArgs) -> Result<()> {
             json,
             steps,
             threads,
+            torch,
         } => {
-            let report =
+            // A bad reference file fails before minutes of timing.
+            let reference = torch.as_deref().map(read_torch).transpose()?;
+            let mut report =
                 vtlift_models::bench::learning_bench(steps, threads).map_err(anyhow::Error::msg)?;
+            if let (Some(p), Some(t)) = (&torch, &reference) {
+                report["vs_torch"] = vs_torch(&report, t, p);
+            }
             print_json(&report, json)
         }
     }
@@ -280,4 +364,36 @@ fn print_json(v: &Value, compact: bool) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(v)?);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn torch_ratios_divide_the_medians_and_bad_references_are_refused() {
+        let dir = std::env::temp_dir().join(format!("vtlift-bench-torch-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("t.json");
+        std::fs::write(
+            &good,
+            r#"{"env": {"threads": 2, "torch": "2.15.0"}, "wm_train": {"per_s_median": 8.0},
+               "iql_update": {"per_s_median": 2.0}}"#,
+        )
+        .unwrap();
+        let t = read_torch(&good).unwrap();
+        let ours = json!({"threads": 1, "wm_train": {"per_s_median": 12.0},
+                          "iql_update": {"per_s_median": 3.0}});
+        let v = vs_torch(&ours, &t, &good);
+        assert_eq!(v["wm_train"]["ratio"], 1.5);
+        assert_eq!(v["iql_update"]["ratio"], 1.5);
+        assert!(v.get("wm_encoder_images").is_none());
+        assert_eq!(v["torch_env"]["torch"], "2.15.0");
+        assert!(v["warning"].as_str().unwrap().contains("thread count"));
+        let bad = dir.join("bad.json");
+        std::fs::write(&bad, "{}").unwrap();
+        assert!(read_torch(&bad).unwrap_err().to_string().contains("none of"));
+        assert!(read_torch(&dir.join("missing.json")).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

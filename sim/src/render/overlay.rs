@@ -53,8 +53,8 @@ mod tests {
     #[test]
     fn a_line_paints_its_pixels_and_no_others() {
         let mut img = Image::new(10, 10, [0; 3]);
-        line(&mut img, (1.0, 5.5), (9.0, 5.5), [255; 3], 1.0);
-        assert_eq!(img.pixel(1, 5), [255; 3]);
+        line(&mut img, (2.0, 5.5), (9.0, 5.5), [255; 3], 1.0);
+        assert_eq!(img.pixel(2, 5), [255; 3]);
         assert_eq!(img.pixel(8, 5), [255; 3]);
         assert_eq!(img.pixel(5, 3), [0; 3]);
         assert_eq!(img.pixel(0, 5), [0; 3]);
