@@ -392,7 +392,10 @@ mod tests {
         assert!(v["warning"].as_str().unwrap().contains("thread count"));
         let bad = dir.join("bad.json");
         std::fs::write(&bad, "{}").unwrap();
-        assert!(read_torch(&bad).unwrap_err().to_string().contains("none of"));
+        assert!(read_torch(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("none of"));
         assert!(read_torch(&dir.join("missing.json")).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -5,6 +5,11 @@
 //! - [`robot`] is the engine-independent robot model (kinematics, mass matrix, bias forces);
 //! - [`backend`] is the [`backend::Backend`] trait and its engines ([`backend::rapier`], and
 //!   MuJoCo behind the `mujoco` feature);
+//!
+//! Features: `rapier` (default) builds the rapier3d engine, `mujoco` the MuJoCo one. Without
+//! `rapier` the crate still holds everything engine-independent (conditions, protocol,
+//! controllers, recordings, provenance, the robot model, the renderer) and a rapier
+//! [`backend::Engine`] is refused with [`SimError::BackendUnavailable`].
 //! - [`scene`] and [`condition`] describe the environment of one episode.
 #![warn(missing_docs)]
 

@@ -5,8 +5,8 @@
 //! Units are the file's, scaled by the URDF's `scale`; vertices are in the geometry frame.
 use crate::error::{Result, SimError};
 use nalgebra::Vector3;
-use rapier3d::parry::transformation::try_convex_hull;
-use rapier3d::prelude::Vector;
+use parry3d::math::Vector;
+use parry3d::transformation::try_convex_hull;
 
 fn bad(name: &str, message: impl Into<String>) -> SimError {
     SimError::UrdfInvalid {

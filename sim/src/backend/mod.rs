@@ -174,12 +174,28 @@ pub fn create_with(
 ) -> Result<Box<dyn Backend>> {
     let engine = engine.into();
     match engine.kind {
-        BackendKind::Rapier => Ok(Box::new(rapier::RapierBackend::with_params(
-            robot,
-            engine.rapier,
-        )?)),
+        BackendKind::Rapier => rapier_backend(robot, engine.rapier),
         BackendKind::Mujoco => mujoco_backend(robot),
     }
+}
+
+#[cfg(feature = "rapier")]
+fn rapier_backend(
+    robot: crate::robot::description::RobotDescription,
+    params: rapier::RapierParams,
+) -> Result<Box<dyn Backend>> {
+    Ok(Box::new(rapier::RapierBackend::with_params(robot, params)?))
+}
+
+#[cfg(not(feature = "rapier"))]
+fn rapier_backend(
+    _robot: crate::robot::description::RobotDescription,
+    _params: rapier::RapierParams,
+) -> Result<Box<dyn Backend>> {
+    Err(crate::SimError::BackendUnavailable(
+        "rapier".into(),
+        "this build of vtlift-sim has no rapier3d; enable its `rapier` feature".into(),
+    ))
 }
 
 #[cfg(not(feature = "mujoco"))]
