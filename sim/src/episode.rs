@@ -173,10 +173,11 @@ pub fn run_episode(
     mut opts: RunOptions<'_>,
 ) -> Result<Episode> {
     let name = policy.name();
-    env.set_render(policy.needs_rgb() || (opts.trajectory && !opts.no_images));
+    let mut shadow = opts.shadow.take().filter(|_| opts.trajectory);
+    let shadow_rgb = shadow.as_deref().is_some_and(|s| s.needs_rgb());
+    env.set_render(policy.needs_rgb() || shadow_rgb || (opts.trajectory && !opts.no_images));
     env.set_teaching_view(opts.trajectory && opts.teaching_view);
     policy.reset();
-    let mut shadow = opts.shadow.take().filter(|_| opts.trajectory);
     if let Some(s) = shadow.as_deref_mut() {
         s.reset();
     }
