@@ -220,10 +220,7 @@ pub fn calibrate(
         progress,
         "calibrate [{bar:30}] {pos}/{len} episodes, ETA {eta}",
     );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| e.to_string())?;
+    let pool = vtlift_models::pool(threads)?;
     let mujoco = run_all(&Engine::from(BackendKind::Mujoco), &pairs, &pool, &bar)?;
     let mut table = Vec::new();
     for (label, params) in rows {

@@ -98,10 +98,7 @@ pub fn collect(
         progress,
         "collecting [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
     );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| e.to_string())?;
+    let pool = vtlift_models::pool(threads)?;
     let results: Vec<Result<(), String>> = pool.install(|| {
         todo.par_iter()
             .map_init(

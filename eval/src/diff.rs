@@ -186,10 +186,7 @@ pub fn run_diff(
         progress,
         "rapier vs MuJoCo [{bar:30}] {pos}/{len} pairs, ETA {eta}",
     );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| e.to_string())?;
+    let pool = vtlift_models::pool(threads)?;
     type Pair = (Episode, Episode);
     let results: Vec<Result<Pair, String>> = pool.install(|| {
         jobs.par_iter()

@@ -360,10 +360,7 @@ pub fn run_forecast(
         models.vt.len(),
         models.v.len()
     ));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.threads)
-        .build()
-        .map_err(|e| ForecastError::Input(format!("thread pool: {e}")))?;
+    let pool = vtlift_models::pool(cfg.threads).map_err(ForecastError::Input)?;
     let scores = pool.install(|| score_all(&models, &test, &cal, cfg))?;
     bar.finish_and_clear();
     let report = ForecastReport::new(&models, &scores, cfg, test_dir, data_dir);

@@ -372,10 +372,7 @@ where
         },
         cfg.backend.name()
     ));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.threads)
-        .build()
-        .map_err(|e| io_error(&cfg.out_dir, format!("thread pool: {e}")))?;
+    let pool = vtlift_models::pool(cfg.threads).map_err(|e| io_error(&cfg.out_dir, e))?;
     let results: Vec<Result<(usize, R), E>> = pool.install(|| {
         jobs.par_iter()
             .map_init(

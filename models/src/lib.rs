@@ -67,16 +67,23 @@ pub fn preset_by_name<T>(name: &str, [study, quick, smoke]: [fn() -> T; 3]) -> R
 /// Runs `f(threads)` inside a rayon pool of `threads` workers, 0 meaning one per core; `f`
 /// gets the resolved count (learners pick sequential kernels for 1).
 pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce(usize) -> T + Send) -> Result<T, String> {
+    let pool = pool(threads)?;
+    let n = pool.current_num_threads();
+    Ok(pool.install(|| f(n)))
+}
+
+/// The rayon pool of `threads` workers (0: one per core) that every parallel stage runs in:
+/// the one place the project builds a pool, so a thread count means the same everywhere.
+pub fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
     let threads = if threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
         threads
     };
-    let pool = rayon::ThreadPoolBuilder::new()
+    rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| format!("thread pool: {e}"))?;
-    Ok(pool.install(|| f(threads)))
+        .map_err(|e| format!("thread pool: {e}"))
 }
 
 /// Parameter counts of every network the project defines, by name (see `vtlift params`).

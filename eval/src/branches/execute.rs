@@ -356,10 +356,7 @@ fn execute_fresh(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchDat
             "prefix {p}: branches start at 44..=130 so that all five actions are method-controlled"
         )));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.threads)
-        .build()
-        .map_err(|e| BranchError::Config(format!("thread pool: {e}")))?;
+    let pool = vtlift_models::pool(cfg.threads).map_err(BranchError::Config)?;
     pool.install(|| {
         let b = bar(conditions.len(), cfg.progress, "reference prefixes");
         let refs: Vec<ReferencePrefix> = conditions

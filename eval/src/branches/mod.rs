@@ -52,10 +52,7 @@ pub fn run_branches(
     out: &Path,
 ) -> Result<Summary> {
     let data = execute_all(conditions, cfg)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.threads)
-        .build()
-        .map_err(|e| BranchError::Config(format!("thread pool: {e}")))?;
+    let pool = vtlift_models::pool(cfg.threads).map_err(BranchError::Config)?;
     let scores = pool.install(|| evaluate(&data, predictors))?;
     let summary = summarise_run(&data, &scores, cfg.tolerance);
     output::write_outputs(out, &data, &scores, &summary)?;

@@ -120,10 +120,8 @@ impl Dataset {
         let results = if threads == 0 {
             read()
         } else {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .map_err(|e| DataError::Request(format!("thread pool: {e}")))?
+            crate::pool(threads)
+                .map_err(DataError::Request)?
                 .install(read)
         };
         let episodes = results.into_iter().collect::<Result<Vec<_>>>()?;

@@ -178,10 +178,7 @@ fn both_stages_are_deterministic_for_a_seed() {
     assert_ne!(a.0, c.0);
     assert_ne!(a.1, c.1);
     // Two threads give the same bits as one.
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
+    let pool = crate::pool(2).unwrap();
     let par = pool.install(|| {
         let b = train_bc(&starts, &cfg, 5, Par::rayon(2), &mut quiet()).unwrap();
         let r = train_rl(
