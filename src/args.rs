@@ -123,6 +123,11 @@ pub fn shard(s: &str) -> Result<vtlift_eval::runner::Shard, String> {
     vtlift_eval::runner::Shard::new(id.saturating_sub(min), var("SLURM_ARRAY_TASK_COUNT")?)
 }
 
+/// `--preset` of a learner, the forecast or the collection: `study`, `quick` or `smoke`.
+pub fn preset(s: &str) -> Result<vtlift_models::Preset, String> {
+    s.parse()
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -160,5 +165,17 @@ mod tests {
                 assert!(owners.iter().all(|&o| o == 1), "{n} shards, {units} units");
             }
         }
+    }
+
+    #[test]
+    fn presets_parse_by_name_and_name_the_choices() {
+        for p in vtlift_models::Preset::ALL {
+            assert_eq!(super::preset(p.name()).unwrap(), p);
+        }
+        let e = super::preset("huge").unwrap_err();
+        assert!(
+            e.contains("huge") && e.contains("study, quick, smoke"),
+            "{e}"
+        );
     }
 }

@@ -20,8 +20,8 @@ pub struct ForecastArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// study: 120 test and 48 calibration episodes; quick: 4 per domain and 6; smoke: 2 and 4.
-    #[arg(long, default_value = "study")]
-    pub preset: String,
+    #[arg(long, default_value = "study", value_parser = crate::args::preset)]
+    pub preset: vtlift_models::Preset,
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
@@ -31,7 +31,7 @@ pub struct ForecastArgs {
 }
 
 pub fn run(a: ForecastArgs) -> anyhow::Result<()> {
-    let mut cfg = ForecastConfig::preset(&a.preset)?;
+    let mut cfg = ForecastConfig::of(a.preset);
     cfg.threads = if a.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {

@@ -12,6 +12,7 @@
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};
+use vtlift_models::Preset;
 
 use crate::reproduce::{plan, StageName};
 
@@ -69,8 +70,8 @@ fn minutes(core_s: f64, cpus: u32) -> u64 {
 
 fn jobs(preset: &str, shards: usize, cpus: u32) -> Result<Vec<Job>> {
     let p = plan(preset)?;
-    let study = p.learner_preset == "study";
-    let collect_eps = crate::protocol_cmd::collection_conditions(p.collect_preset)?.len();
+    let study = p.learner_preset == Preset::Study;
+    let collect_eps = crate::protocol_cmd::collection_conditions(p.collect_preset).len();
     let wm = p.world_models.len();
     let wm_core_s = if study { 660.0 } else { 60.0 };
     let per_exec = if p.learners { 2.0 } else { 0.5 };

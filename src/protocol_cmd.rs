@@ -1,8 +1,9 @@
 //! `vtlift eval`, `vtlift episode`, `vtlift collect`: the protocol as commands.
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
 use vtlift_eval::{collect, conditions, methods, report::write_atomic, runner, table1};
+use vtlift_models::Preset;
 use vtlift_sim::condition::Domain;
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, RunOptions};
@@ -236,8 +237,8 @@ pub struct CollectArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// smoke: 8 episodes (4 train, 2 val, 2 calibration); study: the 336 collection episodes.
-    #[arg(long, default_value = "smoke")]
-    pub preset: String,
+    #[arg(long, default_value = "smoke", value_parser = crate::args::preset)]
+    pub preset: vtlift_models::Preset,
     #[command(flatten)]
     pub engine: crate::args::EngineArgs,
     /// Worker threads (0: all cores; at most 1,024).
@@ -256,28 +257,22 @@ pub struct CollectArgs {
 }
 
 /// The collection conditions of a preset.
-pub fn collection_conditions(preset: &str) -> Result<Vec<vtlift_sim::condition::Condition>> {
+pub fn collection_conditions(preset: Preset) -> Vec<vtlift_sim::condition::Condition> {
     let all = vtlift_sim::condition::study_collection_conditions();
-    Ok(match preset {
-        "study" => all,
-        "smoke" | "quick" => {
-            let per = if preset == "smoke" {
-                [4, 2, 2]
-            } else {
-                [24, 6, 6]
-            };
-            ["train", "val", "calibration"]
-                .iter()
-                .zip(per)
-                .flat_map(|(s, n)| all.iter().filter(move |c| c.split == *s).take(n).cloned())
-                .collect()
-        }
-        p => bail!("unknown preset `{p}` (smoke, quick, study)"),
-    })
+    let per = match preset {
+        Preset::Study => return all,
+        Preset::Quick => [24, 6, 6],
+        Preset::Smoke => [4, 2, 2],
+    };
+    ["train", "val", "calibration"]
+        .iter()
+        .zip(per)
+        .flat_map(|(s, n)| all.iter().filter(move |c| c.split == *s).take(n).cloned())
+        .collect()
 }
 
 pub fn collect_cmd(a: CollectArgs) -> Result<()> {
-    let conds = collection_conditions(&a.preset)?;
+    let conds = collection_conditions(a.preset);
     let engine = a.engine.engine()?;
     let t0 = std::time::Instant::now();
     let recs = collect::collect(

@@ -26,6 +26,7 @@ use clap::Args;
 use serde::{Deserialize, Serialize};
 use vtlift_eval::report::write_atomic;
 use vtlift_eval::{methods, runner};
+use vtlift_models::Preset;
 use vtlift_sim::condition::{study_test_conditions, Condition};
 use vtlift_sim::provenance::FileHash;
 
@@ -124,9 +125,9 @@ struct StagesFile {
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Plan {
     /// Collection preset (`vtlift collect --preset`).
-    pub collect_preset: &'static str,
-    /// Name passed to each learner's own `--preset` and to the forecast.
-    pub learner_preset: &'static str,
+    pub collect_preset: Preset,
+    /// Each learner's own `--preset` and the forecast's.
+    pub learner_preset: Preset,
     /// World models trained, as (modality, seed).
     pub world_models: Vec<(&'static str, u64)>,
     /// Whether the imagined actors and reactive BC + IQL learners are trained.
@@ -184,8 +185,8 @@ pub(crate) fn plan(preset: &str) -> Result<Plan> {
         // The study's headline in minutes: its data, one VT and one vision world model at
         // its budget, the model-assisted selector against its bases on all 120 conditions.
         "headline" => Plan {
-            collect_preset: "study",
-            learner_preset: "study",
+            collect_preset: Preset::Study,
+            learner_preset: Preset::Study,
             world_models: vec![("vt", 0), ("v", 0)],
             learners: false,
             methods: HEADLINE_METHODS,
@@ -195,9 +196,9 @@ pub(crate) fn plan(preset: &str) -> Result<Plan> {
             resamples: 2000,
             comparable: true,
         },
-        "smoke" => full("smoke", "smoke", 1, 200, false, 2),
-        "quick" => full("quick", "quick", 2, 2000, false, 4),
-        "study" => full("study", "study", 30, 2000, true, 12),
+        "smoke" => full(Preset::Smoke, Preset::Smoke, 1, 200, false, 2),
+        "quick" => full(Preset::Quick, Preset::Quick, 2, 2000, false, 4),
+        "study" => full(Preset::Study, Preset::Study, 30, 2000, true, 12),
         p => bail!("unknown preset `{p}` (headline, study, quick, smoke)"),
     })
 }
@@ -539,7 +540,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         &[],
         |out| files_with(&out.join("data"), "mcap"),
         |c| {
-            let conds = crate::protocol_cmd::collection_conditions(plan.collect_preset)?;
+            let conds = crate::protocol_cmd::collection_conditions(plan.collect_preset);
             let before = files_with(&c.data(), "mcap").len();
             let recs = vtlift_eval::collect::collect(
                 &conds,
@@ -575,7 +576,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                     seed: s,
                     data: c.data(),
                     out: dir.clone(),
-                    preset: lp.into(),
+                    preset: lp,
                     threads: c.threads,
                     profile_updates: None,
                     quiet: c.quiet,
@@ -723,7 +724,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                 data: c.data(),
                 test_data: None,
                 out: forecast_dir.clone(),
-                preset: lp.into(),
+                preset: lp,
                 threads: c.threads,
                 quiet: c.quiet,
             })?;
@@ -780,7 +781,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
 
 /// The imagined actors (WM-BC, WM-RL) and the reactive BC + IQL learners of every world model
 /// and seed (the full study's learners).
-fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
+fn learners(ctx: &mut Ctx, lp: Preset) -> Result<()> {
     ctx.stage(
         ACTORS,
         &["collect", "world models"],
@@ -815,7 +816,7 @@ fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
                     data: c.data(),
                     out: c.models(),
                     bc: None,
-                    preset: lp.into(),
+                    preset: lp,
                     threads: c.threads,
                     profile_updates: None,
                     quiet: c.quiet,
@@ -847,7 +848,7 @@ fn learners(ctx: &mut Ctx, lp: &'static str) -> Result<()> {
                     seed: s,
                     data: c.data(),
                     out: c.models(),
-                    preset: lp.into(),
+                    preset: lp,
                     threads: c.threads,
                     bc_updates: None,
                     iql_updates: None,
@@ -968,14 +969,12 @@ mod tests {
     #[test]
     fn the_headline_plan_is_the_studys_central_comparison() {
         let p = plan("headline").unwrap();
-        assert_eq!(p.collect_preset, "study");
+        assert_eq!(p.collect_preset, Preset::Study);
         assert_eq!(
-            crate::protocol_cmd::collection_conditions(p.collect_preset)
-                .unwrap()
-                .len(),
+            crate::protocol_cmd::collection_conditions(p.collect_preset).len(),
             336
         );
-        assert_eq!(p.learner_preset, "study");
+        assert_eq!(p.learner_preset, Preset::Study);
         assert_eq!(p.world_models, vec![("vt", 0), ("v", 0)]);
         assert!(!p.learners);
         let ms = vtlift_eval::methods::study_methods();

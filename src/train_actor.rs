@@ -34,8 +34,8 @@ pub struct ActorArgs {
     #[arg(long)]
     pub bc: Option<PathBuf>,
     /// study: 1,000 BC / 1,500 RL updates at batch 256; quick: 200 / 100 at batch 64; smoke: seconds.
-    #[arg(long, default_value = "study")]
-    pub preset: String,
+    #[arg(long, default_value = "study", value_parser = crate::args::preset)]
+    pub preset: vtlift_models::Preset,
     /// Worker threads (0: all cores). Results are deterministic for a seed and thread count.
     #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
@@ -56,7 +56,7 @@ pub fn run(a: ActorArgs) -> anyhow::Result<()> {
         "both" => vec![Stage::Bc, Stage::Rl],
         other => anyhow::bail!("unknown mode `{other}` (bc, rl, both)"),
     };
-    let config = ImaginationConfig::preset(&a.preset)?;
+    let config = ImaginationConfig::of(a.preset);
     let t0 = std::time::Instant::now();
     let ds = Dataset::load_dir(
         &a.data,

@@ -24,8 +24,8 @@ pub struct ReactiveArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// study: 2,000 BC + 10,000 IQL updates at batch 256; quick: 100 + 100 at batch 32; smoke: seconds.
-    #[arg(long, default_value = "study")]
-    pub preset: String,
+    #[arg(long, default_value = "study", value_parser = crate::args::preset)]
+    pub preset: vtlift_models::Preset,
     /// Worker threads (0: all cores). Parameters are bit-identical for a seed; the smoke test
     /// also finds them identical for 1 and 2 threads.
     #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
@@ -48,11 +48,11 @@ pub fn run(a: ReactiveArgs) -> anyhow::Result<()> {
     vtlift_files::check_output_dir(&a.out)?;
     let modality = Modality::parse(&a.modality)
         .with_context(|| format!("unknown modality `{}` (v, vt)", a.modality))?;
-    let mut cfg = ReactiveConfig::preset(&a.preset)?;
+    let mut cfg = ReactiveConfig::of(a.preset);
     cfg.bc_updates = a.bc_updates.unwrap_or(cfg.bc_updates);
     cfg.iql_updates = a.iql_updates.unwrap_or(cfg.iql_updates);
     cfg.batch = a.batch.unwrap_or(cfg.batch);
-    if cfg != ReactiveConfig::preset(&a.preset)? {
+    if cfg != ReactiveConfig::of(a.preset) {
         eprintln!("note: preset `{}` overridden: {cfg:?}", a.preset);
     }
     let t0 = std::time::Instant::now();

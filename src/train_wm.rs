@@ -29,8 +29,8 @@ pub struct WmArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// study: 25 epochs at batch 64; quick: 5 epochs at batch 32 on 24 episodes; smoke: seconds.
-    #[arg(long, default_value = "study")]
-    pub preset: String,
+    #[arg(long, default_value = "study", value_parser = crate::args::preset)]
+    pub preset: vtlift_models::Preset,
     /// Worker threads (0: all cores). Results are deterministic for a seed and thread count.
     #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
     pub threads: usize,
@@ -53,7 +53,7 @@ pub fn run(a: WmArgs) -> anyhow::Result<()> {
     vtlift_files::check_output_dir(&a.out)?;
     let modality = Modality::parse(&a.modality)
         .with_context(|| format!("unknown modality `{}` (vt, v)", a.modality))?;
-    let config = WmConfig::preset(&a.preset)?;
+    let config = WmConfig::of(a.preset);
     let threads = if a.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {

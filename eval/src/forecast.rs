@@ -135,6 +135,11 @@ impl ForecastConfig {
             .map_err(ForecastError::Input)
     }
 
+    /// The configuration of preset `p`.
+    pub fn of(p: vtlift_models::Preset) -> Self {
+        p.pick([Self::study, Self::quick, Self::smoke])
+    }
+
     /// The test conditions of this configuration, in protocol order.
     pub fn test_conditions(&self) -> Vec<Condition> {
         let all = vtlift_sim::condition::study_test_conditions();

@@ -53,15 +53,63 @@ pub fn learned_source(
         .with_kernels(format!("{:?}", vtlift_learning::kernels::simd::level()))
 }
 
+/// A learner's (and the collection's) budget: the study's, or a small one that runs every
+/// stage quickly (not evidence).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Preset {
+    /// The study's budgets.
+    Study,
+    /// Minutes: every stage at small budgets.
+    Quick,
+    /// Seconds: every stage at tiny budgets (tests, CI).
+    Smoke,
+}
+
+impl Preset {
+    /// Every preset, in the order of [`Preset::pick`].
+    pub const ALL: [Preset; 3] = [Preset::Study, Preset::Quick, Preset::Smoke];
+
+    /// The name on the command line and in sidecars (`study`, `quick`, `smoke`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Study => "study",
+            Preset::Quick => "quick",
+            Preset::Smoke => "smoke",
+        }
+    }
+
+    /// One of a learner's three presets, `[study, quick, smoke]`.
+    pub fn pick<T>(self, [study, quick, smoke]: [fn() -> T; 3]) -> T {
+        match self {
+            Preset::Study => study(),
+            Preset::Quick => quick(),
+            Preset::Smoke => smoke(),
+        }
+    }
+}
+
+impl std::fmt::Display for Preset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Preset {
+    type Err = String;
+
+    /// `study`, `quick` or `smoke`; the error names the choices.
+    fn from_str(s: &str) -> Result<Self, String> {
+        Preset::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| format!("unknown preset `{s}` (study, quick, smoke)"))
+    }
+}
+
 /// Picks one of a learner's three presets by name (`study`, `quick`, `smoke`); the error
 /// names the unknown preset and the choices.
-pub fn preset_by_name<T>(name: &str, [study, quick, smoke]: [fn() -> T; 3]) -> Result<T, String> {
-    match name {
-        "study" => Ok(study()),
-        "quick" => Ok(quick()),
-        "smoke" => Ok(smoke()),
-        other => Err(format!("unknown preset `{other}` (study, quick, smoke)")),
-    }
+pub fn preset_by_name<T>(name: &str, presets: [fn() -> T; 3]) -> Result<T, String> {
+    Ok(name.parse::<Preset>()?.pick(presets))
 }
 
 /// Runs `f(threads)` inside a rayon pool of `threads` workers, 0 meaning one per core; `f`

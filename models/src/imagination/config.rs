@@ -105,6 +105,11 @@ impl ImaginationConfig {
             .map_err(ImaginationError::Config)
     }
 
+    /// The configuration of preset `p`.
+    pub fn of(p: crate::Preset) -> Self {
+        p.pick([Self::study, Self::quick, Self::smoke])
+    }
+
     /// Checks every value's range.
     pub fn validate(&self) -> Result<()> {
         let bad = |m: &str| Err(ImaginationError::Config(m.to_string()));

@@ -127,6 +127,11 @@ impl ReactiveConfig {
             .map_err(ReactiveError::Config)
     }
 
+    /// The configuration of preset `p`.
+    pub fn of(p: crate::Preset) -> Self {
+        p.pick([Self::study, Self::quick, Self::smoke])
+    }
+
     /// Checks every value's range.
     pub fn validate(&self) -> Result<()> {
         let bad = |what: &str| Err(ReactiveError::Config(what.to_string()));

@@ -136,6 +136,11 @@ impl WmConfig {
             .map_err(WmError::Config)
     }
 
+    /// The configuration of preset `p`.
+    pub fn of(p: crate::Preset) -> Self {
+        p.pick([Self::study, Self::quick, Self::smoke])
+    }
+
     /// Rejects configurations that cannot run.
     pub fn check(&self) -> Result<()> {
         let bad = |m: &str| Err(WmError::Config(m.into()));
