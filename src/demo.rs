@@ -86,39 +86,35 @@ pub fn run(args: DemoArgs) -> Result<()> {
 
     // The teaching page: the explored controllers on one condition, in sync; with MuJoCo,
     // each on both engines, the other engine's forces drawn faded beneath.
-    let path = args.out.join("index.html");
-    if kind.kind == vtlift_sim::backend::BackendKind::Mujoco {
+    let labels: Vec<String> = methods
+        .iter()
+        .map(|m| vtlift_eval::table1::label(&m.group))
+        .collect();
+    let html = if kind.kind == vtlift_sim::backend::BackendKind::Mujoco {
         let title = format!(
             "vtlift demo: rapier vs MuJoCo, {} on {}",
-            methods
-                .iter()
-                .map(|m| vtlift_eval::table1::label(&m.group))
-                .collect::<Vec<_>>()
-                .join(", "),
+            labels.join(", "),
             c.episode_id
         );
-        let html = vtlift_eval::explorer::engines_page(&title, &methods, &c, &kind.rapier)
-            .map_err(anyhow::Error::msg)?;
-        vtlift_files::write_atomic(&path, html.as_bytes())?;
-        println!("Open {} in a browser (offline, one file).", path.display());
-        return Ok(());
+        vtlift_eval::explorer::engines_page(&title, &methods, &c, &kind.rapier)
+    } else {
+        let mut runs = Vec::new();
+        for (m, label) in methods.iter().zip(&labels) {
+            let mut p = m.policy().map_err(anyhow::Error::msg)?;
+            let ep =
+                run_for_page(&mut env, p.as_mut(), &c, &m.group).map_err(anyhow::Error::msg)?;
+            runs.push((label.clone(), ep));
+        }
+        let title = format!(
+            "vtlift demo: {} on {} ({})",
+            labels.join(" vs "),
+            c.episode_id,
+            kind.name()
+        );
+        episodes_page(&title, &runs)
     }
-    let mut runs = Vec::new();
-    for m in &methods {
-        let mut p = m.policy().map_err(anyhow::Error::msg)?;
-        runs.push((
-            vtlift_eval::table1::label(&m.group),
-            run_for_page(&mut env, p.as_mut(), &c, &m.group).map_err(anyhow::Error::msg)?,
-        ));
-    }
-    let labels: Vec<&str> = runs.iter().map(|(l, _)| l.as_str()).collect();
-    let title = format!(
-        "vtlift demo: {} on {} ({})",
-        labels.join(" vs "),
-        c.episode_id,
-        kind.name()
-    );
-    let html = episodes_page(&title, &runs).map_err(anyhow::Error::msg)?;
+    .map_err(anyhow::Error::msg)?;
+    let path = args.out.join("index.html");
     vtlift_files::write_atomic(&path, html.as_bytes())?;
     println!("Open {} in a browser (offline, one file).", path.display());
     Ok(())

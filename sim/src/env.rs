@@ -253,16 +253,26 @@ impl LiftEnv {
         touch[0] && touch[1]
     }
 
-    /// Renders the current scene (64 × 64 RGB, row 0 on top) if the camera is on.
-    pub fn render(&mut self) -> Option<Vec<u8>> {
-        let cond = self.condition.as_ref()?;
-        let renderer = self.renderer.as_mut()?;
+    /// Fills `scene_buf` with the current scene (statics, robot, box); false before a reset.
+    fn fill_scene(&mut self) -> bool {
+        let Some(cond) = self.condition.as_ref() else {
+            return false;
+        };
         self.scene_buf.clear();
         self.scene_buf.extend_from_slice(&self.statics);
         let kin = self.sim.kinematics();
         view::push_robot(self.sim.model(), &kin, &mut self.scene_buf);
         self.scene_buf
             .push(view::cube_primitive(cond, self.sim.backend().cube_pose()));
+        true
+    }
+
+    /// Renders the current scene (64 × 64 RGB, row 0 on top) if the camera is on.
+    pub fn render(&mut self) -> Option<Vec<u8>> {
+        if self.renderer.is_none() || !self.fill_scene() {
+            return None;
+        }
+        let renderer = self.renderer.as_mut()?;
         Some(renderer.render(&self.scene_buf).rgb)
     }
 
@@ -270,13 +280,11 @@ impl LiftEnv {
     /// top) with each finger's normal and friction force on the box drawn as arrows
     /// ([`view::draw_force_arrows`]), if the teaching view is on.
     pub fn render_teaching(&mut self) -> Option<Vec<u8>> {
-        let cond = self.condition.as_ref()?;
+        if self.teacher.is_none() || !self.fill_scene() {
+            return None;
+        }
         let teacher = self.teacher.as_mut()?;
-        let mut scene = self.statics.clone();
-        let kin = self.sim.kinematics();
-        view::push_robot(self.sim.model(), &kin, &mut scene);
-        scene.push(view::cube_primitive(cond, self.sim.backend().cube_pose()));
-        let mut img = teacher.render(&scene);
+        let mut img = teacher.render(&self.scene_buf);
         let pads = self.sim.pad_centres();
         view::draw_force_arrows(&mut img, teacher, &pads, &self.sim.tactile().values);
         Some(img.rgb)
