@@ -25,8 +25,16 @@ fn main() -> anyhow::Result<()> {
         .iter()
         .flat_map(|(s, n)| all.iter().filter(move |c| c.split == *s).take(*n).cloned())
         .collect();
-    vtlift_eval::collect::collect(&conds, &data, BackendKind::Rapier, 2, false, true, None)
-        .map_err(anyhow::Error::msg)?;
+    vtlift_eval::collect::collect(
+        &conds,
+        &data,
+        BackendKind::Rapier,
+        2,
+        &Default::default(),
+        true,
+        None,
+    )
+    .map_err(anyhow::Error::msg)?;
     let ds = Dataset::load_dir(&data, &LoadOptions::default())?;
     println!("recorded {} episodes", ds.len());
     for (m, name) in [(Modality::Vt, "vt-s0"), (Modality::V, "v-s0")] {
@@ -56,7 +64,7 @@ fn main() -> anyhow::Result<()> {
         &root.join("test"),
         &root.join("table"),
         &cfg,
-        false,
+        &Default::default(),
     )?;
     let rows = report.csv_rows();
     let mut plot = LinePlot::new(

@@ -48,7 +48,7 @@ pub fn run(a: BranchesArgs) -> Result<()> {
     let cfg = ExecConfig {
         prefixes,
         threads: a.threads,
-        progress: !a.quiet,
+        progress: crate::progress::bars(a.quiet),
         units: Some(a.out.join("units")),
         shard: a.shard,
         ..ExecConfig::default()

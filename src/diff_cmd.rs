@@ -62,9 +62,16 @@ pub fn run(a: DiffArgs) -> Result<()> {
         None => None,
     };
     let t0 = std::time::Instant::now();
-    let s =
-        vtlift_eval::diff::run_diff(&rapier, &ms, &conds, &a.out, a.threads, a.traces, !a.quiet)
-            .map_err(anyhow::Error::msg)?;
+    let s = vtlift_eval::diff::run_diff(
+        &rapier,
+        &ms,
+        &conds,
+        &a.out,
+        a.threads,
+        a.traces,
+        &crate::progress::bars(a.quiet),
+    )
+    .map_err(anyhow::Error::msg)?;
     eprintln!(
         "{} pairs in {:.1} s",
         s.episodes,
@@ -128,9 +135,16 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         a.out.display()
     );
     let t0 = std::time::Instant::now();
-    let cal =
-        vtlift_eval::calibrate::calibrate(rows, &ms, &conds, &a.out, a.threads, !a.quiet, &command)
-            .map_err(anyhow::Error::msg)?;
+    let cal = vtlift_eval::calibrate::calibrate(
+        rows,
+        &ms,
+        &conds,
+        &a.out,
+        a.threads,
+        &crate::progress::bars(a.quiet),
+        &command,
+    )
+    .map_err(anyhow::Error::msg)?;
     print!("{}", vtlift_eval::calibrate::table_md(&cal, &command));
     eprintln!(
         "{} settings × {} pairs in {:.1} s; best settings in {}",

@@ -39,7 +39,14 @@ pub fn run(a: ForecastArgs) -> anyhow::Result<()> {
     };
     let test_dir = a.test_data.clone().unwrap_or_else(|| a.data.join("test"));
     let t0 = std::time::Instant::now();
-    let report = run_forecast(&a.models, &a.data, &test_dir, &a.out, &cfg, !a.quiet)?;
+    let report = run_forecast(
+        &a.models,
+        &a.data,
+        &test_dir,
+        &a.out,
+        &cfg,
+        &crate::progress::bars(a.quiet),
+    )?;
     for row in report.csv_rows() {
         let v = row.values;
         eprintln!(

@@ -50,7 +50,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     vtlift_files::check_output_dir(&a.out)?;
     let cfg = runner::RunConfig {
         threads: a.threads,
-        progress: !a.quiet,
+        progress: crate::progress::bars(a.quiet),
         replace: a.replace,
         shard: a.shard,
         ..runner::RunConfig::new(engine.clone(), a.out.clone())
@@ -276,7 +276,13 @@ pub fn collect_cmd(a: CollectArgs) -> Result<()> {
     let engine = a.engine.engine()?;
     let t0 = std::time::Instant::now();
     let recs = collect::collect(
-        &conds, &a.out, engine, a.threads, !a.quiet, a.replace, a.shard,
+        &conds,
+        &a.out,
+        engine,
+        a.threads,
+        &crate::progress::bars(a.quiet),
+        a.replace,
+        a.shard,
     )
     .map_err(anyhow::Error::msg)?;
     let lifted = recs.iter().filter(|r| r.outcome.strict_lift).count();

@@ -547,7 +547,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                 &c.data(),
                 backend.clone(),
                 c.threads,
-                !c.quiet,
+                &crate::progress::bars(c.quiet),
                 true,
                 c.shard,
             )
@@ -616,7 +616,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         // reproduce is recomputed.
         let cfg = runner::RunConfig {
             threads: c.threads,
-            progress: !c.quiet,
+            progress: crate::progress::bars(c.quiet),
             replace: true,
             shard: c.shard,
             ..runner::RunConfig::new(backend.clone(), eval_dir.clone())
@@ -639,7 +639,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                 let conds = &conds[..plan.branch_conditions.min(conds.len())];
                 let cfg = vtlift_eval::branches::ExecConfig {
                     threads: c.threads,
-                    progress: !c.quiet,
+                    progress: crate::progress::bars(c.quiet),
                     backend: backend.clone(),
                     units: Some(branch_dir.join("units")),
                     shard: c.shard,
@@ -681,7 +681,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                     .collect();
                 let cfg = stress::StressConfig {
                     threads: c.threads,
-                    progress: !c.quiet,
+                    progress: crate::progress::bars(c.quiet),
                     resamples: plan.resamples,
                     replace: true,
                     shard: c.shard,

@@ -102,7 +102,7 @@ pub fn run(a: StressArgs) -> Result<()> {
     let backend = a.engine.engine()?;
     let cfg = StressConfig {
         threads: a.threads,
-        progress: !a.quiet,
+        progress: crate::progress::bars(a.quiet),
         resamples: a.resamples,
         replace: a.replace,
         shard: a.shard,

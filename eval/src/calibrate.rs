@@ -8,9 +8,9 @@
 //! Meant for the collection conditions or fresh `sample:` sets, never the study test set.
 use crate::diff::{hold_errors, hold_profile, lvj, HoldProfile};
 use crate::methods::Method;
+use crate::progress::Progress;
 use crate::report::write_atomic;
 use crate::stats::describe::percentile;
-use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -115,7 +115,7 @@ fn run_all(
     engine: &Engine,
     pairs: &[(&Method, &Condition)],
     pool: &rayon::ThreadPool,
-    bar: &ProgressBar,
+    bar: &Progress,
 ) -> Result<Vec<Run>, String> {
     pool.install(|| {
         pairs
@@ -136,7 +136,7 @@ fn run_all(
                         },
                     )
                     .map_err(|e| format!("{} {} {}: {e}", engine.name(), m.name, c.episode_id))?;
-                    bar.inc(1);
+                    bar.inc();
                     let t = ep.trajectory.as_ref().expect("trajectory requested");
                     Ok((ep.record, hold_profile(t)))
                 },
@@ -207,7 +207,7 @@ pub fn calibrate(
     conditions: &[Condition],
     out: &Path,
     threads: usize,
-    progress: bool,
+    progress: &Progress,
     command: &str,
 ) -> Result<Calibration, String> {
     vtlift_files::check_output_dir(out).map_err(|e| e.to_string())?;
@@ -215,23 +215,20 @@ pub fn calibrate(
         .iter()
         .flat_map(|m| conditions.iter().map(move |c| (m, c)))
         .collect();
-    let bar = crate::progress::bar(
-        pairs.len() * (rows.len() + 1),
-        progress,
-        "calibrate [{bar:30}] {pos}/{len} episodes, ETA {eta}",
-    );
+    let bar = progress;
+    bar.start("calibrate", "episodes", pairs.len() * (rows.len() + 1));
     let pool = vtlift_models::pool(threads)?;
-    let mujoco = run_all(&Engine::from(BackendKind::Mujoco), &pairs, &pool, &bar)?;
+    let mujoco = run_all(&Engine::from(BackendKind::Mujoco), &pairs, &pool, bar)?;
     let mut table = Vec::new();
     for (label, params) in rows {
         let engine = Engine {
             kind: BackendKind::Rapier,
             rapier: params.clone(),
         };
-        let rapier = run_all(&engine, &pairs, &pool, &bar)?;
+        let rapier = run_all(&engine, &pairs, &pool, bar)?;
         table.push(compare(label, params, &rapier, &mujoco));
     }
-    bar.finish_and_clear();
+    bar.finish();
     let best = (0..table.len())
         .min_by(|&a, &b| {
             let (x, y) = (&table[a], &table[b]);

@@ -4,6 +4,7 @@
 //! Each episode is written atomically to `OUT/<episode_id>.mcap`; a rerun validates existing
 //! files and skips the complete ones, so a killed run never leaves a half-written file that
 //! is taken as complete. `OUT/collection.jsonl` lists every episode's record at the end.
+use crate::progress::Progress;
 use crate::report::write_atomic;
 use crate::runner::StaleSet;
 use rayon::prelude::*;
@@ -37,7 +38,7 @@ pub fn collect(
     out: &Path,
     backend: impl Into<Engine>,
     threads: usize,
-    progress: bool,
+    progress: &Progress,
     replace: bool,
     shard: Option<crate::runner::Shard>,
 ) -> Result<Vec<EpisodeRecord>, String> {
@@ -83,21 +84,15 @@ pub fn collect(
     if let (false, Some(e)) = (replace, stale.error(out)) {
         return Err(e.to_string());
     }
-    if progress {
-        let reused = mine.len() - todo.len();
-        eprintln!(
-            "collect: {reused} recordings reused, {} to record",
-            todo.len()
-        );
-        for (why, n) in stale.reasons() {
-            eprintln!("  {n} re-recorded: {why}");
-        }
+    let reused = mine.len() - todo.len();
+    progress.line(&format!(
+        "collect: {reused} recordings reused, {} to record",
+        todo.len()
+    ));
+    for (why, n) in stale.reasons() {
+        progress.line(&format!("  {n} re-recorded: {why}"));
     }
-    let bar = crate::progress::bar(
-        todo.len(),
-        progress,
-        "collecting [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
-    );
+    progress.start("collecting", "episodes", todo.len());
     let pool = vtlift_models::pool(threads)?;
     let results: Vec<Result<(), String>> = pool.install(|| {
         todo.par_iter()
@@ -123,13 +118,13 @@ pub fn collect(
                         &path,
                     )
                     .map_err(|e| e.to_string())?;
-                    bar.inc(1);
+                    progress.inc();
                     Ok(())
                 },
             )
             .collect()
     });
-    bar.finish();
+    progress.finish();
     for r in results {
         r?;
     }

@@ -176,16 +176,13 @@ pub fn run_diff(
     out: &Path,
     threads: usize,
     traces: usize,
-    progress: bool,
+    progress: &crate::progress::Progress,
 ) -> Result<DiffSummary, String> {
     let jobs: Vec<(usize, usize)> = (0..methods.len())
         .flat_map(|m| (0..conditions.len()).map(move |c| (m, c)))
         .collect();
-    let bar = crate::progress::bar(
-        jobs.len(),
-        progress,
-        "rapier vs MuJoCo [{bar:30}] {pos}/{len} pairs, ETA {eta}",
-    );
+    let bar = progress;
+    bar.start("rapier vs MuJoCo", "pairs", jobs.len());
     let pool = vtlift_models::pool(threads)?;
     type Pair = (Episode, Episode);
     let results: Vec<Result<Pair, String>> = pool.install(|| {
@@ -217,7 +214,7 @@ pub fn run_diff(
                         .map_err(|e| format!("rapier {} {}: {e}", m.name, c.episode_id))?;
                     let b = run_episode(em, m.policy()?.as_mut(), c, opts())
                         .map_err(|e| format!("mujoco {} {}: {e}", m.name, c.episode_id))?;
-                    bar.inc(1);
+                    bar.inc();
                     Ok((a, b))
                 },
             )

@@ -37,7 +37,7 @@ pub use table::{write_outputs, CsvRow, DomainSummary, ForecastReport, ModelInfo,
 
 use std::path::{Path, PathBuf};
 
-use indicatif::{ProgressBar, ProgressStyle};
+use crate::progress::Progress;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use vtlift_models::data::{Dataset, LoadOptions, Split, WindowBatch, WindowSpec};
@@ -203,7 +203,7 @@ pub fn ensure_test_recordings(
     conditions: &[Condition],
     dir: &Path,
     threads: usize,
-    progress: bool,
+    progress: &Progress,
 ) -> Result<Vec<PathBuf>> {
     let threads = if threads == 0 {
         rayon::current_num_threads()
@@ -320,22 +320,15 @@ pub fn run_forecast(
     test_dir: &Path,
     out_dir: &Path,
     cfg: &ForecastConfig,
-    progress: bool,
+    progress: &Progress,
 ) -> Result<ForecastReport> {
     vtlift_files::check_output_dir(out_dir)?;
     let models = load_models(models_dir)?;
     let conditions = cfg.test_conditions();
     let paths = ensure_test_recordings(&conditions, test_dir, cfg.threads, progress)?;
-    let bar = if progress {
-        ProgressBar::new_spinner()
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} {msg} ({elapsed})").expect("valid template"),
-    );
-    bar.enable_steady_tick(std::time::Duration::from_millis(200));
-    bar.set_message("loading recordings");
+    let bar = progress;
+    bar.start("forecast", "", 0);
+    bar.status("loading recordings");
     let test = Dataset::load_files(&paths, cfg.threads)?;
     if let Some(e) = test.episodes.iter().find(|e| e.method != "script") {
         return Err(ForecastError::Input(format!(
@@ -358,7 +351,7 @@ pub fn run_forecast(
             data_dir.display()
         )));
     }
-    bar.set_message(format!(
+    bar.status(&format!(
         "forecasting {} test and {} calibration episodes with {} VT + {} V models",
         test.len(),
         cal.len(),
@@ -367,7 +360,7 @@ pub fn run_forecast(
     ));
     let pool = vtlift_models::pool(cfg.threads).map_err(ForecastError::Input)?;
     let scores = pool.install(|| score_all(&models, &test, &cal, cfg))?;
-    bar.finish_and_clear();
+    bar.finish();
     let report = ForecastReport::new(&models, &scores, cfg, test_dir, data_dir);
     write_outputs(&report, out_dir)?;
     Ok(report)

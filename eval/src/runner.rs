@@ -7,6 +7,7 @@
 //! another physics' results. When all are done, `OUT/episodes.jsonl` is
 //! (re)written atomically with one row per method × condition in protocol order.
 use crate::methods::Method;
+use crate::progress::Progress;
 use crate::report::write_atomic;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -178,8 +179,8 @@ pub struct RunConfig {
     pub out_dir: PathBuf,
     /// Worker threads (0: all cores).
     pub threads: usize,
-    /// Show a progress bar and the reuse summary.
-    pub progress: bool,
+    /// Where the reuse summary and the count of executions go.
+    pub progress: Progress,
     /// Recompute and overwrite stored records whose provenance differs from this run's
     /// (otherwise they are an error before anything runs).
     pub replace: bool,
@@ -197,7 +198,7 @@ impl RunConfig {
             backend: backend.into(),
             out_dir: out_dir.into(),
             threads: 0,
-            progress: false,
+            progress: Progress::none(),
             replace: false,
             extra: BTreeMap::new(),
             shard: None,
@@ -355,23 +356,21 @@ where
     }
     reuse.new = jobs.len() - stale.total();
     reuse.replaced = stale.reasons().clone();
-    if cfg.progress {
-        eprintln!("{label}: {reuse}");
-    }
-    let bar = crate::progress::bar(
+    let bar = &cfg.progress;
+    bar.line(&format!("{label}: {reuse}"));
+    bar.start(
+        &format!(
+            "{} on {}",
+            if jobs.is_empty() {
+                "nothing to run"
+            } else {
+                label
+            },
+            cfg.backend.name()
+        ),
+        "episodes",
         jobs.len(),
-        cfg.progress,
-        "{prefix} [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
     );
-    bar.set_prefix(format!(
-        "{} on {}",
-        if jobs.is_empty() {
-            "nothing to run"
-        } else {
-            label
-        },
-        cfg.backend.name()
-    ));
     let pool = vtlift_models::pool(cfg.threads).map_err(|e| io_error(&cfg.out_dir, e))?;
     let results: Vec<Result<(usize, R), E>> = pool.install(|| {
         jobs.par_iter()
@@ -384,7 +383,7 @@ where
                     let path = record_path(&cfg.out_dir, &m.name, &c.episode_id);
                     let text = serde_json::to_string_pretty(&rec).expect("records serialise");
                     write_atomic(&path, text.as_bytes()).map_err(|e| io_error(&path, e))?;
-                    bar.inc(1);
+                    bar.inc();
                     Ok((mi * conditions.len() + ci, rec))
                 },
             )

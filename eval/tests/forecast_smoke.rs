@@ -32,8 +32,16 @@ fn collect_train_forecast_smoke() {
         .iter()
         .map(|s| all.iter().find(|c| c.split == *s).unwrap().clone())
         .collect();
-    vtlift_eval::collect::collect(&conds, &data, BackendKind::Rapier, 2, false, false, None)
-        .unwrap();
+    vtlift_eval::collect::collect(
+        &conds,
+        &data,
+        BackendKind::Rapier,
+        2,
+        &Default::default(),
+        false,
+        None,
+    )
+    .unwrap();
     let ds = Dataset::load_dir(&data, &LoadOptions::default()).unwrap();
     assert_eq!(ds.len(), 3);
     let models = root.join("models");
@@ -53,7 +61,15 @@ fn collect_train_forecast_smoke() {
         ..ForecastConfig::smoke()
     };
     let out = root.join("table");
-    let report = run_forecast(&models, &data, &root.join("test"), &out, &cfg, false).unwrap();
+    let report = run_forecast(
+        &models,
+        &data,
+        &root.join("test"),
+        &out,
+        &cfg,
+        &Default::default(),
+    )
+    .unwrap();
     assert_eq!(report.models.len(), 2);
     assert_eq!(report.calibration_episodes, 1);
     assert_eq!(report.episodes.len(), 4, "one test condition per domain");
@@ -95,7 +111,15 @@ fn collect_train_forecast_smoke() {
         "four domains and all"
     );
     // The test trajectories are cached: a second run records nothing and agrees exactly.
-    let again = run_forecast(&models, &data, &root.join("test"), &out, &cfg, false).unwrap();
+    let again = run_forecast(
+        &models,
+        &data,
+        &root.join("test"),
+        &out,
+        &cfg,
+        &Default::default(),
+    )
+    .unwrap();
     assert_eq!(again.domains, report.domains);
     std::fs::remove_dir_all(&root).unwrap();
 }

@@ -179,24 +179,53 @@ fn bad_condition_specs_and_outputs_fail_before_any_episode() {
 fn collect_refuses_recordings_of_another_condition_then_replaces_them() {
     let out = scratch("collect");
     let mut conds = vtlift_sim::condition::study_collection_conditions()[..1].to_vec();
-    let first =
-        vtlift_eval::collect::collect(&conds, &out, BackendKind::Rapier, 1, false, false, None)
-            .unwrap();
-    let again =
-        vtlift_eval::collect::collect(&conds, &out, BackendKind::Rapier, 1, false, false, None)
-            .unwrap();
+    let first = vtlift_eval::collect::collect(
+        &conds,
+        &out,
+        BackendKind::Rapier,
+        1,
+        &Default::default(),
+        false,
+        None,
+    )
+    .unwrap();
+    let again = vtlift_eval::collect::collect(
+        &conds,
+        &out,
+        BackendKind::Rapier,
+        1,
+        &Default::default(),
+        false,
+        None,
+    )
+    .unwrap();
     assert_eq!(first, again, "a matching recording is reused");
     conds[0].mass = 0.12;
     conds[0].validate().unwrap();
-    let e = vtlift_eval::collect::collect(&conds, &out, BackendKind::Rapier, 1, false, false, None)
-        .unwrap_err();
+    let e = vtlift_eval::collect::collect(
+        &conds,
+        &out,
+        BackendKind::Rapier,
+        1,
+        &Default::default(),
+        false,
+        None,
+    )
+    .unwrap_err();
     assert!(
         e.contains("1 record(s)") && e.contains("another condition") && e.contains("--replace"),
         "{e}"
     );
-    let replaced =
-        vtlift_eval::collect::collect(&conds, &out, BackendKind::Rapier, 1, false, true, None)
-            .unwrap();
+    let replaced = vtlift_eval::collect::collect(
+        &conds,
+        &out,
+        BackendKind::Rapier,
+        1,
+        &Default::default(),
+        true,
+        None,
+    )
+    .unwrap();
     assert_eq!(replaced[0].params.mass, 0.12);
     std::fs::remove_dir_all(&out).unwrap();
 }

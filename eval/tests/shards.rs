@@ -60,19 +60,42 @@ fn shards_in_any_order_merge_to_the_bytes_of_one_run() {
 fn collect_shards_merge_to_one_collection_list() {
     let conds = vtlift_eval::conditions::resolve("study-train").unwrap()[..3].to_vec();
     let one = scratch("collect-one");
-    vtlift_eval::collect::collect(&conds, &one, BackendKind::Rapier, 2, false, false, None)
-        .unwrap();
+    vtlift_eval::collect::collect(
+        &conds,
+        &one,
+        BackendKind::Rapier,
+        2,
+        &Default::default(),
+        false,
+        None,
+    )
+    .unwrap();
     let out = scratch("collect-sharded");
     for i in [1, 0] {
         let s = Some(Shard::new(i, 2).unwrap());
-        let part =
-            vtlift_eval::collect::collect(&conds, &out, BackendKind::Rapier, 2, false, false, s)
-                .unwrap();
+        let part = vtlift_eval::collect::collect(
+            &conds,
+            &out,
+            BackendKind::Rapier,
+            2,
+            &Default::default(),
+            false,
+            s,
+        )
+        .unwrap();
         assert_eq!(part.len(), if i == 0 { 2 } else { 1 });
     }
     assert!(!out.join("collection.jsonl").exists());
-    vtlift_eval::collect::collect(&conds, &out, BackendKind::Rapier, 2, false, false, None)
-        .unwrap();
+    vtlift_eval::collect::collect(
+        &conds,
+        &out,
+        BackendKind::Rapier,
+        2,
+        &Default::default(),
+        false,
+        None,
+    )
+    .unwrap();
     assert_eq!(
         std::fs::read(one.join("collection.jsonl")).unwrap(),
         std::fs::read(out.join("collection.jsonl")).unwrap()

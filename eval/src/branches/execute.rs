@@ -6,7 +6,6 @@
 use super::candidates::{candidate_grid, distinct_count, Candidate, BRANCH_STEPS, N_CANDIDATES};
 use super::error::{BranchError, Result};
 use super::replay::{reference_prefix, replay_verified, ReferencePrefix, REPLAY_TOLERANCE};
-use indicatif::ProgressBar;
 use rayon::prelude::*;
 use vtlift_sim::backend::{BackendKind, Engine};
 use vtlift_sim::condition::Condition;
@@ -28,8 +27,8 @@ pub struct ExecConfig {
     pub backend: Engine,
     /// Numeric replay tolerance (the study's 1e-7).
     pub tolerance: f64,
-    /// Show a progress bar.
-    pub progress: bool,
+    /// Where the counts of prefixes and branches go.
+    pub progress: crate::progress::Progress,
     /// Keep each condition's states and branches as a unit file in this folder, reused
     /// while its key (behaviour version, engine, physics, condition, prefixes, tolerance)
     /// matches; `None`: compute everything in memory.
@@ -46,7 +45,7 @@ impl Default for ExecConfig {
             threads: 0,
             backend: Engine::from(BackendKind::Rapier),
             tolerance: REPLAY_TOLERANCE,
-            progress: false,
+            progress: Default::default(),
             units: None,
             shard: None,
         }
@@ -138,16 +137,6 @@ impl BranchData {
     pub fn distinct_branches(&self) -> usize {
         self.states.iter().map(|s| distinct_count(&s.grid)).sum()
     }
-}
-
-fn bar(n: usize, on: bool, what: &str) -> ProgressBar {
-    let b = crate::progress::bar(
-        n,
-        on,
-        "{prefix} [{bar:30}] {pos}/{len}, {elapsed} elapsed, ETA {eta}",
-    );
-    b.set_prefix(what.to_string());
-    b
 }
 
 fn new_env(kind: impl Into<vtlift_sim::backend::Engine>) -> std::result::Result<LiftEnv, String> {
@@ -358,7 +347,8 @@ fn execute_fresh(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchDat
     }
     let pool = vtlift_models::pool(cfg.threads).map_err(BranchError::Config)?;
     pool.install(|| {
-        let b = bar(conditions.len(), cfg.progress, "reference prefixes");
+        let b = &cfg.progress;
+        b.start("reference prefixes", "", conditions.len());
         let refs: Vec<ReferencePrefix> = conditions
             .par_iter()
             .map_init(
@@ -366,12 +356,12 @@ fn execute_fresh(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchDat
                 |env, c| {
                     let env = env_or_err(env, c)?;
                     let r = reference_prefix(env, c, max_prefix, &cfg.prefixes)?;
-                    b.inc(1);
+                    b.inc();
                     Ok(r)
                 },
             )
             .collect::<Result<_>>()?;
-        b.finish_and_clear();
+        b.finish();
         let mut states = Vec::new();
         for (e, r) in refs.iter().enumerate() {
             for &p in &cfg.prefixes {
@@ -381,7 +371,7 @@ fn execute_fresh(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchDat
         let jobs: Vec<(usize, usize)> = (0..states.len())
             .flat_map(|s| (0..N_CANDIDATES).map(move |k| (s, k)))
             .collect();
-        let b = bar(jobs.len(), cfg.progress, "branches");
+        b.start("branches", "", jobs.len());
         let branches: Vec<ExecutedBranch> = jobs
             .par_iter()
             .map_init(
@@ -392,12 +382,12 @@ fn execute_fresh(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchDat
                     let mut x =
                         execute_branch(env, &refs[st.env], st.prefix, &st.grid[k], cfg.tolerance)?;
                     x.state = s;
-                    b.inc(1);
+                    b.inc();
                     Ok(x)
                 },
             )
             .collect::<Result<_>>()?;
-        b.finish_and_clear();
+        b.finish();
         Ok(BranchData {
             conditions: conditions.to_vec(),
             states,

@@ -95,8 +95,8 @@ pub struct StressConfig {
     pub out_dir: PathBuf,
     /// Worker threads (0: all cores).
     pub threads: usize,
-    /// Show progress bars.
-    pub progress: bool,
+    /// Where the runs' progress goes.
+    pub progress: crate::progress::Progress,
     /// Bootstrap resamples (study: 2,000).
     pub resamples: usize,
     /// Bootstrap seed (study: 20401010).
@@ -114,7 +114,7 @@ impl StressConfig {
             backend: backend.into(),
             out_dir: out_dir.into(),
             threads: 0,
-            progress: false,
+            progress: Default::default(),
             resamples: crate::stats::STUDY_RESAMPLES,
             bootstrap_seed: crate::stats::STUDY_BOOTSTRAP_SEED,
             replace: false,
@@ -125,7 +125,7 @@ impl StressConfig {
     fn run_config(&self, sub: &str) -> RunConfig {
         RunConfig {
             threads: self.threads,
-            progress: self.progress,
+            progress: self.progress.clone(),
             replace: self.replace,
             shard: self.shard,
             ..RunConfig::new(self.backend.clone(), self.out_dir.join(sub))
