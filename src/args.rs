@@ -128,6 +128,23 @@ pub fn preset(s: &str) -> Result<vtlift_models::Preset, String> {
     s.parse()
 }
 
+/// `reproduce`/`plan --preset`: headline, study, quick or smoke.
+pub fn run_preset(s: &str) -> Result<vtlift_eval::pipeline::RunPreset, String> {
+    s.parse()
+}
+
+/// `--modality`: v or vt.
+pub fn modality(s: &str) -> Result<vtlift_models::Modality, String> {
+    s.parse()
+}
+
+/// `--stage`: one of the pipeline's stages that have units (listed in `--help`).
+pub fn stage() -> impl clap::builder::TypedValueParser<Value = vtlift_eval::pipeline::Stage> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(vtlift_eval::pipeline::Stage::ALL.map(|s| s.arg()))
+        .map(|s| s.parse().expect("a listed stage"))
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

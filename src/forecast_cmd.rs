@@ -47,12 +47,8 @@ pub fn run(a: ForecastArgs) -> anyhow::Result<()> {
         &cfg,
         &crate::progress::bars(a.quiet),
     )?;
-    for row in report.csv_rows() {
-        let v = row.values;
-        eprintln!(
-            "{:<13} vision {:.3}/{:.3}  vt {:.3}/{:.3}  persistence {:.3}/{:.3}  shuffled {:.3}/{:.3}  vt joint {:.1}%",
-            row.domain, v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8]
-        );
+    for line in report.summary_lines() {
+        eprintln!("{line}");
     }
     eprintln!(
         "wrote {}/table2.md, table2.csv, forecast.json in {:.1} s",

@@ -14,13 +14,13 @@ use clap::Args;
 use std::path::{Path, PathBuf};
 use vtlift_models::Preset;
 
-use crate::reproduce::{plan, StageName};
+use vtlift_eval::pipeline::{plan, RunPreset, Stage as StageName};
 
 #[derive(Args)]
 pub struct PlanArgs {
     /// The preset to run (as `vtlift reproduce --preset`).
-    #[arg(long, default_value = "headline")]
-    pub preset: String,
+    #[arg(long, default_value = "headline", value_parser = crate::args::run_preset)]
+    pub preset: RunPreset,
     /// The scheduler: `slurm` (the only one written and tested).
     #[arg(long, default_value = "slurm")]
     pub engine: String,
@@ -68,10 +68,10 @@ fn minutes(core_s: f64, cpus: u32) -> u64 {
     ((4.0 * core_s / cpus as f64 / 60.0).ceil() as u64).max(10)
 }
 
-fn jobs(preset: &str, shards: usize, cpus: u32) -> Result<Vec<Job>> {
-    let p = plan(preset)?;
+fn jobs(preset: RunPreset, shards: usize, cpus: u32) -> Result<Vec<Job>> {
+    let p = plan(preset);
     let study = p.learner_preset == Preset::Study;
-    let collect_eps = crate::protocol_cmd::collection_conditions(p.collect_preset).len();
+    let collect_eps = vtlift_eval::collect::collection_conditions(p.collect_preset).len();
     let wm = p.world_models.len();
     let wm_core_s = if study { 660.0 } else { 60.0 };
     let per_exec = if p.learners { 2.0 } else { 0.5 };
@@ -244,7 +244,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
             a.engine
         );
     }
-    let jobs = jobs(&a.preset, a.shards as usize, a.cpus)?;
+    let jobs = jobs(a.preset, a.shards as usize, a.cpus)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let abs = |p: &Path| -> Result<PathBuf> {
         std::fs::create_dir_all(p).with_context(|| format!("creating {}", p.display()))?;
@@ -306,7 +306,7 @@ mod tests {
 
     #[test]
     fn every_preset_chains_its_stages_and_ends_in_one_merge() {
-        for preset in ["smoke", "headline", "study"] {
+        for preset in [RunPreset::Smoke, RunPreset::Headline, RunPreset::Study] {
             let js = jobs(preset, 8, 2).unwrap();
             let files: Vec<&str> = js.iter().map(|j| j.file).collect();
             assert_eq!(files.last(), Some(&"07_merge.sbatch"));
@@ -318,10 +318,14 @@ mod tests {
                 }
             }
             for f in ["02_actors.sbatch", "05_branches.sbatch", "06_stress.sbatch"] {
-                assert_eq!(files.contains(&f), preset != "headline", "{preset}: {f}");
+                assert_eq!(
+                    files.contains(&f),
+                    preset != RunPreset::Headline,
+                    "{preset}: {f}"
+                );
             }
         }
-        let sh = submit_sh(&jobs("smoke", 2, 1).unwrap());
+        let sh = submit_sh(&jobs(RunPreset::Smoke, 2, 1).unwrap());
         assert!(sh.contains("--dependency=afterok:$j00_collect"), "{sh}");
     }
 }

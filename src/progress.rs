@@ -1,6 +1,6 @@
 //! The command line's drawing of progress: the libraries send events
-//! ([`vtlift_eval::progress::Event`]; the learners' own progress types are adapted by
-//! [`PhaseBar`]) and this module is the only place that draws bars.
+//! ([`vtlift_eval::progress::Event`]; the learners' own progress types are adapted in
+//! `vtlift_eval::pipeline::learn`) and this module is the only place that draws bars.
 use std::sync::Mutex;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -79,41 +79,4 @@ fn new_bar(label: &str, unit: &str, total: usize) -> ProgressBar {
         .progress_chars("=> "),
     );
     b
-}
-
-/// The learners' progress (phase, step, total, log line; e.g. BC then IQL) as events: a new
-/// bar whenever the phase changes.
-pub struct PhaseBar {
-    out: Progress,
-    phase: String,
-    step: usize,
-}
-
-impl PhaseBar {
-    pub fn new(quiet: bool) -> Self {
-        PhaseBar {
-            out: bars(quiet),
-            phase: String::new(),
-            step: 0,
-        }
-    }
-
-    pub fn update(&mut self, phase: &str, step: usize, total: usize, log: Option<&str>) {
-        if phase != self.phase {
-            self.phase = phase.to_string();
-            self.step = 0;
-            self.out.start(phase, "updates", total);
-        }
-        if step > self.step {
-            self.out.send(Event::Advance(step - self.step));
-            self.step = step;
-        }
-        if let Some(line) = log {
-            self.out.line(line);
-        }
-    }
-
-    pub fn finish(&self) {
-        self.out.finish();
-    }
 }

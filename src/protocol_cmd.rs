@@ -3,7 +3,6 @@ use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
 use vtlift_eval::{collect, conditions, methods, report::write_atomic, runner, table1};
-use vtlift_models::Preset;
 use vtlift_sim::condition::Domain;
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, RunOptions};
@@ -79,59 +78,10 @@ pub fn write_tables(
     resamples: usize,
     comparable: bool,
 ) -> Result<()> {
-    let (t1, t3) = write_table_files(records, out, backend, resamples, true, comparable)?;
+    let (t1, t3) = table1::write_table_files(records, out, backend, resamples, true, comparable)?;
     println!("{}", t1.to_markdown());
     println!("{}", t3.to_markdown());
     Ok(())
-}
-
-/// Table 1 and the contrasts (Table 3) from records, written as `table1.*` and
-/// `contrasts.*` (md, csv, tex) into `out`; returns both. The contrasts are the study's ten
-/// where both groups ran, and with `extra` every method against script, FFB and the
-/// reactive bases too. The study's rows and columns are shown beside ours only when
-/// `comparable` (the study's conditions and training budgets).
-pub fn write_table_files(
-    records: &[vtlift_sim::episode::EpisodeRecord],
-    out: &std::path::Path,
-    backend: &str,
-    resamples: usize,
-    extra: bool,
-    comparable: bool,
-) -> Result<(vtlift_eval::report::Table, vtlift_eval::report::Table)> {
-    let groups = table1::group_outcomes(records);
-    let mut t1 = table1::table1(&groups, backend);
-    let names: Vec<String> = groups.keys().cloned().collect();
-    let mut pairs = Vec::new();
-    for i in 0..names.len() {
-        for j in 0..names.len() {
-            if extra
-                && i != j
-                && (names[i] != "script")
-                && (names[j] == "script" || names[j] == "ffb" || names[j].starts_with("reactive"))
-            {
-                pairs.push((names[i].clone(), names[j].clone()));
-            }
-        }
-    }
-    let mut t3 = table1::contrast_table(
-        &groups,
-        &pairs,
-        resamples,
-        vtlift_eval::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
-    );
-    if !comparable {
-        t1.rows.retain(|r| r.get(1).is_none_or(|s| s != "study"));
-        t1.drop_columns("source");
-        t1.caption = format!("{} Not comparable with the study (smaller budgets or other conditions): its rows are left out.", t1.caption);
-        t3.drop_columns("study");
-    }
-    let seeds = table1::seed_table(records);
-    for (name, t) in [("table1", &t1), ("contrasts", &t3), ("seeds", &seeds)] {
-        write_atomic(out.join(format!("{name}.md")), t.to_markdown().as_bytes())?;
-        write_atomic(out.join(format!("{name}.csv")), t.to_csv().as_bytes())?;
-        write_atomic(out.join(format!("{name}.tex")), t.to_latex().as_bytes())?;
-    }
-    Ok((t1, t3))
 }
 
 #[derive(Args)]
@@ -256,23 +206,8 @@ pub struct CollectArgs {
     pub quiet: bool,
 }
 
-/// The collection conditions of a preset.
-pub fn collection_conditions(preset: Preset) -> Vec<vtlift_sim::condition::Condition> {
-    let all = vtlift_sim::condition::study_collection_conditions();
-    let per = match preset {
-        Preset::Study => return all,
-        Preset::Quick => [24, 6, 6],
-        Preset::Smoke => [4, 2, 2],
-    };
-    ["train", "val", "calibration"]
-        .iter()
-        .zip(per)
-        .flat_map(|(s, n)| all.iter().filter(move |c| c.split == *s).take(n).cloned())
-        .collect()
-}
-
 pub fn collect_cmd(a: CollectArgs) -> Result<()> {
-    let conds = collection_conditions(a.preset);
+    let conds = collect::collection_conditions(a.preset);
     let engine = a.engine.engine()?;
     let t0 = std::time::Instant::now();
     let recs = collect::collect(

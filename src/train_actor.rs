@@ -8,10 +8,9 @@
 //! prints the projected wall time of a full BC + RL run, and writes nothing.
 use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::Args;
-use vtlift_models::data::{Dataset, LoadOptions, Split};
-use vtlift_models::imagination::{self, ImaginationConfig, RunOptions, Stage};
+use vtlift_eval::pipeline::learn;
+use vtlift_models::imagination::{ImaginationConfig, Stage};
 
 #[derive(Args)]
 pub struct ActorArgs {
@@ -49,89 +48,40 @@ pub struct ActorArgs {
 }
 
 pub fn run(a: ActorArgs) -> anyhow::Result<()> {
-    vtlift_files::check_output_dir(&a.out)?;
     let stages: Vec<Stage> = match a.mode.as_str() {
         "bc" => vec![Stage::Bc],
         "rl" => vec![Stage::Rl],
         "both" => vec![Stage::Bc, Stage::Rl],
         other => anyhow::bail!("unknown mode `{other}` (bc, rl, both)"),
     };
-    let config = ImaginationConfig::of(a.preset);
-    let t0 = std::time::Instant::now();
-    let ds = Dataset::load_dir(
-        &a.data,
-        &LoadOptions {
-            name_prefixes: vec!["train".into()],
-            splits: vec![Split::Train],
-            max_per_split: config.max_episodes,
-            threads: a.threads,
-        },
-    )
-    .with_context(|| format!("loading recordings from {}", a.data.display()))?;
-    eprintln!(
-        "data {}: {} train episodes, loaded in {:.1} s",
-        a.data.display(),
-        ds.indices(Split::Train).len(),
-        t0.elapsed().as_secs_f64()
-    );
-    for stage in stages {
-        let mut bar = crate::progress::PhaseBar::new(a.quiet);
-        let mut on_progress =
-            |p: &imagination::Progress| bar.update(p.phase, p.step, p.total, p.log.as_deref());
-        let opts = RunOptions {
-            wm_dir: a.wm.clone(),
-            out: a.out.clone(),
-            stage,
-            seed: a.seed,
-            config: config.clone(),
-            bc_dir: a.bc.clone(),
-            threads: a.threads,
-            profile_updates: a.profile_updates,
-        };
-        let s = imagination::run_stage(&ds, &opts, &mut on_progress)?;
-        bar.finish();
+    let job = learn::ActorJob {
+        wm: a.wm.clone(),
+        stages,
+        seed: a.seed,
+        data: a.data.clone(),
+        out: a.out.clone(),
+        bc: a.bc.clone(),
+        preset: a.preset,
+        threads: a.threads,
+        profile_updates: a.profile_updates,
+    };
+    let runs = learn::actors(&job, &crate::progress::bars(a.quiet))?;
+    if let (Some(_), Some(s)) = (a.profile_updates, runs.first()) {
         let t = s.timings;
-        if a.profile_updates.is_some() {
-            println!(
-                "{}",
-                serde_json::json!({
-                    "starts": s.starts,
-                    "threads": a.threads,
-                    "encode_s": t.encode_s,
-                    "bc_update_s": t.bc_update_s,
-                    "rl_update_s": t.rl_update_s,
-                    "eval_s": t.eval_s,
-                    "preset": config.preset,
-                    "projected_bc_plus_rl_s": t.project(&config),
-                })
-            );
-            // Profiling covers both stages at once.
-            break;
-        }
-        let side = s.sidecar.context("a saved run has a sidecar")?;
-        eprintln!(
-            "{}: {} starts, encoded in {:.1} s, {:.1} ms/update, wall {:.1} s -> {}",
-            side.method,
-            s.starts,
-            t.encode_s,
-            1e3 * side.mean_update_s,
-            side.wall_s,
-            s.dir
-                .as_ref()
-                .map_or(String::new(), |d| d.display().to_string())
+        let config = ImaginationConfig::of(a.preset);
+        println!(
+            "{}",
+            serde_json::json!({
+                "starts": s.starts,
+                "threads": a.threads,
+                "encode_s": t.encode_s,
+                "bc_update_s": t.bc_update_s,
+                "rl_update_s": t.rl_update_s,
+                "eval_s": t.eval_s,
+                "preset": config.preset,
+                "projected_bc_plus_rl_s": t.project(&config),
+            })
         );
-        if let Some(e) = side.eval_bc {
-            eprintln!(
-                "  imagined (no bootstrap) BC: return {:+.4}, height {:.3}, force {:.4}",
-                e.discounted_return, e.height, e.force
-            );
-        }
-        if let Some(e) = side.eval_rl {
-            eprintln!(
-                "  imagined (no bootstrap) RL: return {:+.4}, height {:.3}, force {:.4}",
-                e.discounted_return, e.height, e.force
-            );
-        }
     }
     Ok(())
 }

@@ -5,15 +5,15 @@
 //! reads the methods `bc-<m>-s<seed>` and `iql-<m>-s<seed>` from.
 use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::Args;
-use vtlift_models::reactive::{self, Modality, ReactiveConfig, ReactiveData};
+use vtlift_eval::pipeline::learn;
+use vtlift_models::reactive::ReactiveConfig;
 
 #[derive(Args)]
 pub struct ReactiveArgs {
     /// Input modality: v (vision only, tactile zeroed) or vt (visuotactile).
-    #[arg(long)]
-    pub modality: String,
+    #[arg(long, value_parser = crate::args::modality)]
+    pub modality: vtlift_models::Modality,
     /// Seed of initialisation and batch sampling.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -45,9 +45,6 @@ pub struct ReactiveArgs {
 }
 
 pub fn run(a: ReactiveArgs) -> anyhow::Result<()> {
-    vtlift_files::check_output_dir(&a.out)?;
-    let modality = Modality::parse(&a.modality)
-        .with_context(|| format!("unknown modality `{}` (v, vt)", a.modality))?;
     let mut cfg = ReactiveConfig::of(a.preset);
     cfg.bc_updates = a.bc_updates.unwrap_or(cfg.bc_updates);
     cfg.iql_updates = a.iql_updates.unwrap_or(cfg.iql_updates);
@@ -55,40 +52,14 @@ pub fn run(a: ReactiveArgs) -> anyhow::Result<()> {
     if cfg != ReactiveConfig::of(a.preset) {
         eprintln!("note: preset `{}` overridden: {cfg:?}", a.preset);
     }
-    let t0 = std::time::Instant::now();
-    let data = ReactiveData::load(&a.data)?;
-    let (tr, va) = data.episode_counts();
-    eprintln!(
-        "data {}: {tr} train / {va} val episodes, {} / {} transitions, hash {}, loaded in {:.1} s",
-        a.data.display(),
-        data.train.len(),
-        data.val.len(),
-        data.data_hash,
-        t0.elapsed().as_secs_f64()
-    );
-    let mut bar = crate::progress::PhaseBar::new(a.quiet);
-    let mut on_progress =
-        |p: &reactive::Progress| bar.update(p.phase, p.step, p.total, p.log.as_deref());
-    let s = reactive::train_reactive(
-        &data,
-        modality,
-        a.seed,
-        &cfg,
-        &a.out,
-        a.threads,
-        &mut on_progress,
-    )?;
-    bar.finish();
-    eprintln!(
-        "BC best val mse {:.5} at update {} ({:.1} s) -> {}",
-        s.bc_best_val_mse,
-        s.bc_best_step,
-        s.wall_s.0,
-        s.bc_dir.display()
-    );
-    eprintln!("IQL {:.1} s -> {}", s.wall_s.1, s.iql_dir.display());
-    if let Some(last) = s.iql_last {
-        eprintln!("IQL last window: {last}");
-    }
+    let job = learn::ReactiveJob {
+        modality: a.modality,
+        seed: a.seed,
+        data: a.data.clone(),
+        out: a.out.clone(),
+        config: cfg,
+        threads: a.threads,
+    };
+    learn::reactive(&job, &crate::progress::bars(a.quiet))?;
     Ok(())
 }

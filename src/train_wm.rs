@@ -6,19 +6,15 @@
 //! projected wall time of the full run, and writes nothing.
 use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
-use vtlift_models::data::{Dataset, LoadOptions, Split};
-use vtlift_models::world_model::{
-    save_world_model, train_world_model, Modality, Progress, TrainOptions, WmConfig,
-};
+use vtlift_eval::pipeline::learn;
+use vtlift_models::world_model::WmConfig;
 
 #[derive(Args)]
 pub struct WmArgs {
     /// Input modality: vt (visuotactile) or v (vision only, normalised touch zeroed).
-    #[arg(long, default_value = "vt")]
-    pub modality: String,
+    #[arg(long, default_value = "vt", value_parser = crate::args::modality)]
+    pub modality: vtlift_models::Modality,
     /// Seed of initialisation, shuffling and ShiftAug (the study uses 0, 1, 2).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -42,103 +38,19 @@ pub struct WmArgs {
     pub quiet: bool,
 }
 
-fn fmt_terms(t: &vtlift_models::world_model::LossTerms) -> String {
-    format!(
-        "F {:.3} p {:.3} h {:.3} S {:.3} C {:.3} r {:.3} I {:.4} z {:.5}",
-        t.force, t.peak, t.height, t.support, t.contact, t.reward, t.image, t.latent
-    )
-}
-
 pub fn run(a: WmArgs) -> anyhow::Result<()> {
-    vtlift_files::check_output_dir(&a.out)?;
-    let modality = Modality::parse(&a.modality)
-        .with_context(|| format!("unknown modality `{}` (vt, v)", a.modality))?;
-    let config = WmConfig::of(a.preset);
-    let threads = if a.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        a.threads
-    };
-    let t0 = std::time::Instant::now();
-    let ds = Dataset::load_dir(
-        &a.data,
-        &LoadOptions {
-            splits: vec![Split::Train, Split::Val],
-            max_per_split: config.max_episodes_per_split,
-            threads,
-            ..Default::default()
-        },
-    )
-    .with_context(|| format!("loading recordings from {}", a.data.display()))?;
-    eprintln!(
-        "data {}: {} train / {} val episodes, loaded in {:.1} s",
-        a.data.display(),
-        ds.indices(Split::Train).len(),
-        ds.indices(Split::Val).len(),
-        t0.elapsed().as_secs_f64()
-    );
-    let opts = TrainOptions {
-        modality,
+    let job = learn::WmJob {
+        data: a.data.clone(),
+        out: a.out.clone(),
+        modality: a.modality,
         seed: a.seed,
-        config,
-        threads,
+        preset: a.preset,
+        threads: a.threads,
         profile_updates: a.profile_updates,
     };
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(0)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "wm-{prefix} [{bar:25}] {pos}/{len} updates, {elapsed} elapsed, ETA {eta} {msg}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    bar.set_prefix(format!("{}-s{}", modality.name(), a.seed));
-    let mut planned = 0usize;
-    let mut per_epoch = (0usize, 0usize);
-    let trained = train_world_model(&ds, &opts, &mut |p| match p {
-        Progress::Start {
-            total_updates,
-            train_windows,
-            val_windows,
-        } => {
-            planned = total_updates;
-            per_epoch = (train_windows, val_windows);
-            bar.set_length(total_updates as u64);
-            bar.println(format!(
-                "{train_windows} training windows per epoch, {val_windows} validation windows, {total_updates} updates on {threads} threads"
-            ));
-        }
-        Progress::Update {
-            epoch,
-            update,
-            terms,
-            loss,
-        } => {
-            bar.set_position(update as u64);
-            bar.set_message(format!("ep {epoch} L {loss:.3} | {}", fmt_terms(terms)));
-        }
-        Progress::Epoch(r) => {
-            let line = format!(
-                "epoch {:>2}: train L {:.4}, val L {:.4}, val L w/o latent {:.4} | val {} ({:.0} s)",
-                r.epoch,
-                r.train.total(&opts.config.weights),
-                r.val_total,
-                r.val_selection,
-                fmt_terms(&r.val),
-                r.elapsed_s
-            );
-            if a.quiet {
-                eprintln!("{line}");
-            } else {
-                bar.println(line);
-            }
-        }
-    })?;
-    bar.finish_and_clear();
+    let run = learn::world_model(&job, &crate::progress::bars(a.quiet))?;
+    let (trained, per_epoch, planned, threads) =
+        (&run.trained, run.windows, run.planned_updates, run.threads);
     let s = &trained.sidecar;
     if a.profile_updates.is_some() {
         let study = WmConfig::study();
@@ -182,20 +94,6 @@ pub fn run(a: WmArgs) -> anyhow::Result<()> {
                 },
             }))?
         );
-        return Ok(());
     }
-    save_world_model(&a.out, &trained)
-        .with_context(|| format!("writing the model to {}", a.out.display()))?;
-    eprintln!(
-        "{} seed {}: {} updates in {:.1} s ({:.3} s/update); best epoch {} (val loss w/o latent {:.4}); wrote {}",
-        modality.name(),
-        a.seed,
-        s.updates,
-        s.wall_time_s,
-        s.mean_update_s,
-        s.best_epoch,
-        s.best_val_selection,
-        a.out.display()
-    );
     Ok(())
 }

@@ -29,6 +29,22 @@ pub fn controller(c: &Condition) -> &'static str {
     }
 }
 
+/// The collection conditions of a preset: the study's 336 (240 train, 48 val, 48
+/// calibration), or the first 24/6/6 (quick) or 4/2/2 (smoke) of each split.
+pub fn collection_conditions(preset: vtlift_models::Preset) -> Vec<Condition> {
+    let all = vtlift_sim::condition::study_collection_conditions();
+    let per = match preset {
+        vtlift_models::Preset::Study => return all,
+        vtlift_models::Preset::Quick => [24, 6, 6],
+        vtlift_models::Preset::Smoke => [4, 2, 2],
+    };
+    ["train", "val", "calibration"]
+        .iter()
+        .zip(per)
+        .flat_map(|(s, n)| all.iter().filter(move |c| c.split == *s).take(n).cloned())
+        .collect()
+}
+
 /// Records every condition, reusing an existing recording only when it is complete and its
 /// provenance matches this run; a complete recording of another provenance is an error
 /// before anything runs unless `replace`. Returns the records in condition order, re-derived

@@ -9,6 +9,7 @@ pub mod explorer;
 pub mod forecast;
 pub mod frames;
 pub mod methods;
+pub mod pipeline;
 pub mod progress;
 pub mod report;
 pub mod runner;

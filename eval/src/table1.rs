@@ -633,6 +633,55 @@ pub fn seed_table(records: &[EpisodeRecord]) -> Table {
     t
 }
 
+/// Table 1 and the contrasts (Table 3) from records, written as `table1.*` and
+/// `contrasts.*` (md, csv, tex) into `out`; returns both. The contrasts are the study's ten
+/// where both groups ran, and with `extra` every method against script, FFB and the
+/// reactive bases too. The study's rows and columns are shown beside ours only when
+/// `comparable` (the study's conditions and training budgets).
+pub fn write_table_files(
+    records: &[vtlift_sim::episode::EpisodeRecord],
+    out: &std::path::Path,
+    backend: &str,
+    resamples: usize,
+    extra: bool,
+    comparable: bool,
+) -> crate::report::Result<(Table, Table)> {
+    let groups = group_outcomes(records);
+    let mut t1 = table1(&groups, backend);
+    let names: Vec<String> = groups.keys().cloned().collect();
+    let mut pairs = Vec::new();
+    for i in 0..names.len() {
+        for j in 0..names.len() {
+            if extra
+                && i != j
+                && (names[i] != "script")
+                && (names[j] == "script" || names[j] == "ffb" || names[j].starts_with("reactive"))
+            {
+                pairs.push((names[i].clone(), names[j].clone()));
+            }
+        }
+    }
+    let mut t3 = contrast_table(
+        &groups,
+        &pairs,
+        resamples,
+        crate::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
+    );
+    if !comparable {
+        t1.rows.retain(|r| r.get(1).is_none_or(|s| s != "study"));
+        t1.drop_columns("source");
+        t1.caption = format!("{} Not comparable with the study (smaller budgets or other conditions): its rows are left out.", t1.caption);
+        t3.drop_columns("study");
+    }
+    let seeds = seed_table(records);
+    for (name, t) in [("table1", &t1), ("contrasts", &t3), ("seeds", &seeds)] {
+        crate::report::write_atomic(out.join(format!("{name}.md")), t.to_markdown().as_bytes())?;
+        crate::report::write_atomic(out.join(format!("{name}.csv")), t.to_csv().as_bytes())?;
+        crate::report::write_atomic(out.join(format!("{name}.tex")), t.to_latex().as_bytes())?;
+    }
+    Ok((t1, t3))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,10 +4,13 @@
 pub mod bench;
 pub mod data;
 pub mod imagination;
+mod modality;
 pub mod nets;
 pub mod reactive;
 pub mod sidecar;
 pub mod world_model;
+
+pub use modality::Modality;
 
 /// Splits a method name's training-seed suffix: `iql-vt-s2` → (`iql-vt`, Some("2")); a name
 /// without a `-s<digits>` suffix is returned whole with `None`.

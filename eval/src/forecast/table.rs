@@ -284,6 +284,21 @@ impl ForecastReport {
         }
     }
 
+    /// One line per domain: both models' and the references' scores (what `vtlift
+    /// forecast` prints).
+    pub fn summary_lines(&self) -> Vec<String> {
+        self.csv_rows()
+            .iter()
+            .map(|row| {
+                let v = &row.values;
+                format!(
+                    "{:<13} vision {:.3}/{:.3}  vt {:.3}/{:.3}  persistence {:.3}/{:.3}  shuffled {:.3}/{:.3}  vt joint {:.1}%",
+                    row.domain, v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8]
+                )
+            })
+            .collect()
+    }
+
     /// The rows of `table2.csv` (the four domains, without `all`).
     pub fn csv_rows(&self) -> Vec<CsvRow> {
         let p = |e: &Option<Estimate>| e.map_or(f64::NAN, |e| e.point);

@@ -1,48 +1,10 @@
-//! Hyper-parameters of reactive BC + IQL (the study's defaults) and the input modality.
+//! Hyper-parameters of reactive BC + IQL (the study's defaults) (the input modality is [`crate::Modality`]).
 
 use serde::{Deserialize, Serialize};
 
 use super::{ReactiveError, Result};
 
-/// Input modality: vision only (`v`, normalised tactile input zero) or visuotactile (`vt`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Modality {
-    /// Vision only: the normalised tactile input is zero (same networks and counts).
-    V,
-    /// Vision and touch.
-    Vt,
-}
-
-impl Modality {
-    /// `"v"` or `"vt"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Modality::V => "v",
-            Modality::Vt => "vt",
-        }
-    }
-
-    /// Parses `"v"` / `"vt"`.
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "v" => Some(Modality::V),
-            "vt" => Some(Modality::Vt),
-            _ => None,
-        }
-    }
-
-    /// Whether the tactile input is zeroed.
-    pub fn vision_only(self) -> bool {
-        self == Modality::V
-    }
-}
-
-impl std::fmt::Display for Modality {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
+pub use crate::Modality;
 
 /// BC and IQL hyper-parameters. [`ReactiveConfig::study`] holds the study's values (§IV-C);
 /// [`ReactiveConfig::smoke`] only shortens the run (fewer updates, smaller batches) for tests

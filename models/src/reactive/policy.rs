@@ -88,7 +88,7 @@ impl ReactivePolicy {
                 format!("format `{}`, expected `{FORMAT}`", field("format")),
             ));
         }
-        if field("algo") != algo.as_str() || field("modality") != modality.as_str() {
+        if field("algo") != algo.as_str() || field("modality") != modality.name() {
             return Err(bad(
                 &side_path,
                 format!(

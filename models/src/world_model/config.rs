@@ -6,39 +6,7 @@ use super::loss::LossWeights;
 use super::{Result, WmError};
 use crate::data::{HORIZON, TRAIN_STRIDE, VAL_STRIDE};
 
-/// Which inputs the world model sees.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Modality {
-    /// Visuotactile: RGB, touch and proprioception.
-    Vt,
-    /// Vision only: normalised touch is zero.
-    V,
-}
-
-impl Modality {
-    /// `vt` or `v`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Modality::Vt => "vt",
-            Modality::V => "v",
-        }
-    }
-
-    /// Parses `vt` or `v`.
-    pub fn parse(s: &str) -> Option<Modality> {
-        match s {
-            "vt" => Some(Modality::Vt),
-            "v" => Some(Modality::V),
-            _ => None,
-        }
-    }
-
-    /// Whether the tactile input is zeroed.
-    pub fn vision_only(self) -> bool {
-        self == Modality::V
-    }
-}
+pub use crate::Modality;
 
 /// World-model training hyper-parameters (defaults: [`WmConfig::study`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

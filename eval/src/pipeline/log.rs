@@ -1,0 +1,322 @@
+//! `stages.json`: what ran, for how long, and the hash of every file each stage produced,
+//! so a rerun reuses exactly what is unchanged.
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+use vtlift_sim::provenance::FileHash;
+
+use super::{BoxError, PipelineError, Stage};
+use crate::progress::Progress;
+use crate::report::write_atomic;
+
+/// One stage's entry in `stages.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct StageLog {
+    /// The stage's name (`collect`, `world models`, `evaluate 34 policies`, …).
+    pub name: String,
+    /// Wall time of the run that finished the stage, seconds.
+    pub wall_s: f64,
+    /// Units (models, episodes) the stage produced in that run.
+    pub produced: usize,
+    /// Units it found finished and reused.
+    pub reused: usize,
+    /// Whether every unit is done (a killed run leaves the units it finished logged).
+    #[serde(default)]
+    pub complete: bool,
+    /// SHA-256 over the outputs of the stages it read ([`RunDir::inputs_digest`]).
+    #[serde(default)]
+    pub inputs_sha256: String,
+    /// Every file it produced or reused, relative to the run folder, with its SHA-256.
+    #[serde(default)]
+    pub outputs: Vec<FileHash>,
+}
+
+/// The whole `stages.json`.
+#[derive(Default, Serialize, Deserialize)]
+pub struct StagesFile {
+    /// The preset that made the folder.
+    pub preset: String,
+    /// Its stages in the order they first ran.
+    pub stages: Vec<StageLog>,
+}
+
+/// A run folder and its stage log.
+pub(crate) struct RunDir {
+    pub out: PathBuf,
+    pub threads: usize,
+    pub progress: Progress,
+    pub stages: StagesFile,
+    /// `--stage`: run only this stage, without the stage log.
+    pub only: Option<Stage>,
+    /// `--shard`: only these units of it.
+    pub shard: Option<crate::runner::Shard>,
+}
+
+/// What a stage body returns: units (produced, reused).
+pub(crate) type Counts = (usize, usize);
+
+impl RunDir {
+    /// Whether unit `k` of the running stage is this run's.
+    pub fn owns(&self, k: usize) -> bool {
+        crate::runner::owns(self.shard, k)
+    }
+
+    /// Where a finished unit's file hashes are kept apart from `stages.json`, so shards
+    /// running at once never write the same file.
+    fn marker(&self, dir: &Path) -> PathBuf {
+        self.out
+            .join("units")
+            .join(format!("{}.json", self.rel(dir)))
+    }
+
+    pub fn data(&self) -> PathBuf {
+        self.out.join("data")
+    }
+
+    pub fn models(&self) -> PathBuf {
+        self.out.join("models")
+    }
+
+    fn rel(&self, p: &Path) -> String {
+        p.strip_prefix(&self.out)
+            .unwrap_or(p)
+            .to_string_lossy()
+            .replace('\\', "/")
+    }
+
+    fn log(&self, name: &str) -> Option<&StageLog> {
+        self.stages.stages.iter().find(|s| s.name == name)
+    }
+
+    /// SHA-256 over the logged outputs of the stages `names` (each finished by now).
+    fn inputs_digest(&self, names: &[&str]) -> String {
+        let mut text = String::new();
+        for n in names {
+            for f in self.log(n).map(|l| l.outputs.as_slice()).unwrap_or(&[]) {
+                text += &format!("{n}\t{}\t{}\n", f.path, f.sha256);
+            }
+        }
+        vtlift_files::sha256_hex(text.as_bytes())
+    }
+
+    /// Why the logged outputs `files` no longer hold (`None`: all present with their hashes).
+    fn changed(&self, files: &[FileHash]) -> Option<String> {
+        for f in files {
+            let p = self.out.join(&f.path);
+            match vtlift_files::sha256_file(&p) {
+                Err(_) => return Some(format!("{} is missing", f.path)),
+                Ok(h) if h != f.sha256 => return Some(format!("{} has changed", f.path)),
+                Ok(_) => {}
+            }
+        }
+        None
+    }
+
+    fn save(&self) -> Result<(), PipelineError> {
+        let path = self.out.join("stages.json");
+        let text = serde_json::to_string_pretty(&self.stages).expect("the stage log serialises");
+        write_atomic(&path, text.as_bytes())?;
+        Ok(())
+    }
+
+    fn current(&mut self, name: &str) -> &mut StageLog {
+        self.stages
+            .stages
+            .iter_mut()
+            .find(|s| s.name == name)
+            .expect("stage begun")
+    }
+
+    /// The verified file hashes of the finished unit directory `dir` of stage `name`, and
+    /// whether they came from the stage log (else from the unit's marker, written by a
+    /// sharded run): its files must be exactly the recorded ones, with their hashes (a
+    /// missing, changed or never-recorded file means it is trained again).
+    fn finished(&self, name: &str, dir: &Path) -> Option<(Vec<FileHash>, bool)> {
+        let prefix = format!("{}/", self.rel(dir));
+        let (recorded, in_log): (Vec<FileHash>, bool) = match self.log(name) {
+            Some(log) if log.outputs.iter().any(|f| f.path.starts_with(&prefix)) => (
+                log.outputs
+                    .iter()
+                    .filter(|f| f.path.starts_with(&prefix))
+                    .cloned()
+                    .collect(),
+                true,
+            ),
+            _ => (
+                std::fs::read_to_string(self.marker(dir))
+                    .ok()
+                    .and_then(|t| serde_json::from_str(&t).ok())
+                    .unwrap_or_default(),
+                false,
+            ),
+        };
+        (!recorded.is_empty()
+            && self.changed(&recorded).is_none()
+            && unit_files(dir).len() == recorded.len())
+        .then_some((recorded, in_log))
+    }
+
+    /// Whether the unit directory `dir` of stage `name` is finished ([`RunDir::finished`]); a
+    /// unit found through its marker enters the stage log with the hashes just verified.
+    pub fn unit_done(&mut self, name: &str, dir: &Path) -> Result<bool, PipelineError> {
+        match self.finished(name, dir) {
+            None => Ok(false),
+            Some((hashes, in_log)) => {
+                if !in_log {
+                    self.record(name, dir, hashes)?;
+                }
+                Ok(true)
+            }
+        }
+    }
+
+    /// Puts a unit's file hashes into the stage log (not in a stage-only run).
+    fn record(
+        &mut self,
+        name: &str,
+        dir: &Path,
+        hashes: Vec<FileHash>,
+    ) -> Result<(), PipelineError> {
+        if self.only.is_some() {
+            return Ok(());
+        }
+        let prefix = format!("{}/", self.rel(dir));
+        let log = self.current(name);
+        log.outputs.retain(|f| !f.path.starts_with(&prefix));
+        log.outputs.extend(hashes);
+        log.outputs.sort();
+        self.save()
+    }
+
+    /// The logged form of the file `f`: its path relative to the run folder and its hash.
+    fn hash(&self, f: &Path) -> Result<FileHash, PipelineError> {
+        Ok(FileHash {
+            path: self.rel(f),
+            sha256: vtlift_files::sha256_file(f)?,
+        })
+    }
+
+    /// Records the files of the just-finished unit directory `dir` of stage `name`: its
+    /// marker, and the stage log.
+    pub fn unit_finished(&mut self, name: &str, dir: &Path) -> Result<(), PipelineError> {
+        let hashes = unit_files(dir)
+            .iter()
+            .map(|f| self.hash(f))
+            .collect::<Result<Vec<_>, _>>()?;
+        let text = serde_json::to_string_pretty(&hashes).expect("hashes serialise");
+        write_atomic(self.marker(dir), text.as_bytes())?;
+        self.record(name, dir, hashes)
+    }
+
+    /// Runs stage `name` unless it is logged complete with the same inputs (the outputs of
+    /// the stages `inputs`) and every output it logged is on disk with its hash. `body`
+    /// logs its units ([`RunDir::unit_finished`]); `outputs(OUT)` lists further files to log
+    /// when it returns.
+    pub fn stage(
+        &mut self,
+        name: &str,
+        inputs: &[&str],
+        outputs: impl Fn(&Path) -> Vec<PathBuf>,
+        body: impl FnOnce(&mut RunDir) -> Result<Counts, BoxError>,
+    ) -> Result<(), PipelineError> {
+        let failed = |source| PipelineError::Stage {
+            stage: name.to_string(),
+            source,
+        };
+        if let Some(only) = self.only {
+            // A stage-only run: that stage's (shard of) units, nothing logged.
+            if Stage::of_log_name(name) != Some(only) {
+                return Ok(());
+            }
+            let shard = self
+                .shard
+                .map(|s| format!(" shard {s}"))
+                .unwrap_or_default();
+            self.progress.line(&format!("== {name}{shard}"));
+            let t0 = Instant::now();
+            let (produced, reused) = body(self).map_err(failed)?;
+            self.progress.line(&format!(
+                "== {name}{shard}: {produced} produced, {reused} reused, {:.1} s",
+                t0.elapsed().as_secs_f64()
+            ));
+            return Ok(());
+        }
+        let digest = self.inputs_digest(inputs);
+        let why = match self.log(name) {
+            None => None,
+            Some(l) if l.inputs_sha256 != digest => {
+                Some("its inputs changed since it ran".to_string())
+            }
+            Some(l) if !l.complete => Some("an earlier run stopped inside it".to_string()),
+            Some(l) => self.changed(&l.outputs),
+        };
+        if let (Some(l), None) = (self.log(name), &why) {
+            self.progress.line(&format!(
+                "== {name}: finished earlier ({:.1} s), outputs verified, reused",
+                l.wall_s
+            ));
+            return Ok(());
+        }
+        self.progress.line(&match &why {
+            Some(w) => format!("== {name}: running again ({w})"),
+            None => format!("== {name}"),
+        });
+        // A log of other inputs describes units that no longer count.
+        if self.log(name).is_some_and(|l| l.inputs_sha256 != digest) {
+            self.stages.stages.retain(|s| s.name != name);
+        }
+        if self.log(name).is_none() {
+            self.stages.stages.push(StageLog {
+                name: name.into(),
+                wall_s: 0.0,
+                produced: 0,
+                reused: 0,
+                complete: false,
+                inputs_sha256: digest,
+                outputs: Vec::new(),
+            });
+        }
+        self.current(name).complete = false;
+        let t0 = Instant::now();
+        let (produced, reused) = body(self).map_err(failed)?;
+        let extra = outputs(&self.out)
+            .iter()
+            .map(|f| self.hash(f))
+            .collect::<Result<Vec<_>, _>>()?;
+        let wall_s = t0.elapsed().as_secs_f64();
+        let log = self.current(name);
+        log.outputs
+            .retain(|f| !extra.iter().any(|e| e.path == f.path));
+        log.outputs.extend(extra);
+        log.outputs.sort();
+        (log.wall_s, log.produced, log.reused, log.complete) = (wall_s, produced, reused, true);
+        self.progress.line(&format!(
+            "== {name}: {produced} produced, {reused} reused, {wall_s:.1} s"
+        ));
+        self.save()
+    }
+}
+
+/// The entries directly in `dir` that `keep` accepts, sorted (none if `dir` is unreadable).
+pub(crate) fn entries(dir: &Path, keep: impl Fn(&Path) -> bool) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|rd| rd.flatten().map(|e| e.path()).filter(|p| keep(p)).collect())
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+/// The files of a unit directory that identify it: all but the wall-clock timings.
+fn unit_files(dir: &Path) -> Vec<PathBuf> {
+    entries(dir, |p| {
+        p.is_file() && !p.to_string_lossy().ends_with(".timing.json")
+    })
+}
+
+/// The files directly in `dir` with extension `ext`, sorted.
+pub(crate) fn files_with(dir: &Path, ext: &str) -> Vec<PathBuf> {
+    entries(dir, |p| {
+        p.is_file() && p.extension().is_some_and(|x| x == ext)
+    })
+}

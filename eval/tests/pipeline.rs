@@ -1,0 +1,52 @@
+//! The study pipeline as a library: a stage-only run does that stage's units and leaves no
+//! stage log, reports through the caller's progress handle, and a folder of another preset
+//! is refused before any work.
+use std::sync::{Arc, Mutex};
+
+use vtlift_eval::pipeline::{self, PipelineError, RunOptions, RunPreset, Stage};
+use vtlift_eval::progress::{Event, Progress};
+use vtlift_sim::backend::BackendKind;
+
+fn options(out: &std::path::Path, lines: &Arc<Mutex<Vec<String>>>) -> RunOptions {
+    let l = lines.clone();
+    RunOptions {
+        out: out.to_path_buf(),
+        engine: BackendKind::Rapier.into(),
+        threads: 2,
+        progress: Progress::new(move |e| {
+            if let Event::Line(s) = e {
+                l.lock().unwrap().push(s.to_string())
+            }
+        }),
+        only: Some(Stage::Collect),
+        shard: None,
+    }
+}
+
+#[test]
+fn a_stage_only_run_does_its_units_and_reports_through_the_callers_handle() {
+    let out = std::env::temp_dir().join(format!("vtlift-pipeline-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let lines = Arc::new(Mutex::new(Vec::new()));
+    let plan = pipeline::plan(RunPreset::Smoke);
+    let done = pipeline::run(&plan, &options(&out, &lines)).unwrap();
+    assert!(done.is_none(), "a stage-only run has no tables");
+    let mcaps = std::fs::read_dir(out.join("data"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().extension().is_some_and(|x| x == "mcap"))
+        .count();
+    assert_eq!(mcaps, 8, "the smoke collection is 4 train, 2 val, 2 calibration");
+    assert!(!out.join("stages.json").exists(), "no stage log in a stage-only run");
+    assert!(!out.join("models").exists(), "no other stage ran");
+    let log = lines.lock().unwrap().join("\n");
+    assert!(log.contains("== collect\n") && log.contains("== collect: 8 produced, 0 reused"), "{log}");
+    assert!(log.contains("stage collect done; run `vtlift reproduce --preset smoke"), "{log}");
+
+    // A folder that another preset made is refused before anything runs.
+    std::fs::write(out.join("stages.json"), r#"{"preset":"study","stages":[]}"#).unwrap();
+    let e = pipeline::run(&pipeline::plan(RunPreset::Smoke), &options(&out, &lines)).unwrap_err();
+    assert!(matches!(e, PipelineError::Setup(_)), "{e:?}");
+    assert!(e.to_string().contains("made by preset `study`, not `smoke`"), "{e}");
+    let _ = std::fs::remove_dir_all(&out);
+}
