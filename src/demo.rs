@@ -88,7 +88,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
     // each on both engines, the other engine's forces drawn faded beneath.
     let labels: Vec<String> = methods
         .iter()
-        .map(|m| vtlift_eval::table1::label(&m.group))
+        .map(|m| vtlift_eval::tables::label(&m.group))
         .collect();
     let html = if kind.kind == vtlift_sim::backend::BackendKind::Mujoco {
         let title = format!(

@@ -2,7 +2,7 @@
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
-use vtlift_eval::{collect, conditions, methods, report::write_atomic, runner, table1};
+use vtlift_eval::{collect, conditions, methods, report::write_atomic, runner, tables};
 use vtlift_sim::condition::Domain;
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, RunOptions};
@@ -78,7 +78,7 @@ pub fn write_tables(
     resamples: usize,
     comparable: bool,
 ) -> Result<()> {
-    let (t1, t3) = table1::write_table_files(records, out, backend, resamples, true, comparable)?;
+    let (t1, t3) = tables::write_table_files(records, out, backend, resamples, true, comparable)?;
     println!("{}", t1.to_markdown());
     println!("{}", t3.to_markdown());
     Ok(())

@@ -73,7 +73,7 @@ pub fn lvj(r: &EpisodeRecord) -> [bool; 3] {
 }
 
 fn table1_json(records: &[EpisodeRecord]) -> serde_json::Map<String, serde_json::Value> {
-    let groups = crate::table1::group_outcomes(records);
+    let groups = crate::tables::group_outcomes(records);
     let mut out = serde_json::Map::new();
     for (g, o) in &groups {
         let mut d = serde_json::Map::new();

@@ -243,7 +243,7 @@ pub fn engines_page(
         for (env, e) in envs.iter_mut().zip(&engines) {
             let mut p = m.policy()?;
             let ep = run_for_page(env, p.as_mut(), condition, &m.group)?;
-            let label = format!("{} ({})", crate::table1::label(&m.group), e.kind.name());
+            let label = format!("{} ({})", crate::tables::label(&m.group), e.kind.name());
             runs.push((label, ep));
         }
     }
@@ -381,7 +381,7 @@ pub fn write_run_report(
                     .map_err(|e| e.to_string())?;
                 let mut p = m.policy()?;
                 let ep = run_for_page(&mut env, p.as_mut(), &c, &m.group)?;
-                let mut label = crate::table1::label(&m.group);
+                let mut label = crate::tables::label(&m.group);
                 if ep.record.trajectory_hash != stored.trajectory_hash {
                     label.push_str(" (re-run differs from the stored record)");
                 }

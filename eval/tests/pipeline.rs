@@ -36,17 +36,33 @@ fn a_stage_only_run_does_its_units_and_reports_through_the_callers_handle() {
         .flatten()
         .filter(|e| e.path().extension().is_some_and(|x| x == "mcap"))
         .count();
-    assert_eq!(mcaps, 8, "the smoke collection is 4 train, 2 val, 2 calibration");
-    assert!(!out.join("stages.json").exists(), "no stage log in a stage-only run");
+    assert_eq!(
+        mcaps, 8,
+        "the smoke collection is 4 train, 2 val, 2 calibration"
+    );
+    assert!(
+        !out.join("stages.json").exists(),
+        "no stage log in a stage-only run"
+    );
     assert!(!out.join("models").exists(), "no other stage ran");
     let log = lines.lock().unwrap().join("\n");
-    assert!(log.contains("== collect\n") && log.contains("== collect: 8 produced, 0 reused"), "{log}");
-    assert!(log.contains("stage collect done; run `vtlift reproduce --preset smoke"), "{log}");
+    assert!(
+        log.contains("== collect\n") && log.contains("== collect: 8 produced, 0 reused"),
+        "{log}"
+    );
+    assert!(
+        log.contains("stage collect done; run `vtlift reproduce --preset smoke"),
+        "{log}"
+    );
 
     // A folder that another preset made is refused before anything runs.
     std::fs::write(out.join("stages.json"), r#"{"preset":"study","stages":[]}"#).unwrap();
     let e = pipeline::run(&pipeline::plan(RunPreset::Smoke), &options(&out, &lines)).unwrap_err();
     assert!(matches!(e, PipelineError::Setup(_)), "{e:?}");
-    assert!(e.to_string().contains("made by preset `study`, not `smoke`"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("made by preset `study`, not `smoke`"),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -24,7 +24,7 @@ pub struct StageLog {
     /// Whether every unit is done (a killed run leaves the units it finished logged).
     #[serde(default)]
     pub complete: bool,
-    /// SHA-256 over the outputs of the stages it read ([`RunDir::inputs_digest`]).
+    /// SHA-256 over the logged outputs (path and hash) of the stages it read.
     #[serde(default)]
     pub inputs_sha256: String,
     /// Every file it produced or reused, relative to the run folder, with its SHA-256.

@@ -511,7 +511,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
         stage: "tables".into(),
         source: e.into(),
     })?;
-    crate::table1::write_table_files(
+    crate::tables::write_table_files(
         &records,
         &eval_dir,
         engine.name(),
@@ -519,8 +519,8 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
         false,
         plan.comparable,
     )?;
-    let groups = crate::table1::group_outcomes(&records);
-    let headline = crate::table1::headline(
+    let groups = crate::tables::group_outcomes(&records);
+    let headline = crate::tables::headline(
         &groups,
         plan.resamples,
         crate::stats::bootstrap::STUDY_BOOTSTRAP_SEED,

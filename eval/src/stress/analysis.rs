@@ -13,7 +13,7 @@ use super::inject::InjectionCounts;
 use super::run::{StressError, StressRecord};
 use super::study::{study_stress, StudyStress, STUDY_STRESS};
 use crate::stats::bootstrap::{BootstrapPlan, Estimate};
-use crate::table1::{group_outcomes, label};
+use crate::tables::{group_outcomes, label};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use vtlift_sim::condition::Domain;
@@ -197,7 +197,7 @@ pub fn analyze(
         conditions.extend(keys.iter().copied());
         let strata: Vec<usize> = keys.iter().map(|k| k.0 as usize).collect();
         let plan = BootstrapPlan::new(&strata, resamples, bootstrap_seed);
-        let col = |m: &crate::table1::GroupOutcomes, j: usize| -> Vec<f64> {
+        let col = |m: &crate::tables::GroupOutcomes, j: usize| -> Vec<f64> {
             keys.iter().map(|k| m.by_condition[k][j]).collect()
         };
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
