@@ -250,12 +250,42 @@ fn rgba(
         .ok_or_else(|| invalid(origin, format!("{what}: unknown material `{}`", m.name)))
 }
 
+/// Checks the parsed robot and puts it in our form: links parent-first from the one root,
+/// joint `i` the parent joint of link `i + 1`, with the `<vtlift>` extension applied.
 fn build(
     robot: urdf_rs::Robot,
     ext: ExtBlock,
     origin: &str,
     meshes: MeshFiles,
 ) -> Result<RobotDescription> {
+    let named = named_colours(&robot);
+    let tree = tree_order(&robot, origin)?;
+    let materials = contact_materials(&ext, &tree.by_name, origin)?;
+    let mut links = Vec::with_capacity(tree.order.len());
+    for &old in &tree.order {
+        links.push(link(&robot.links[old], &named, &materials, origin, meshes)?);
+    }
+    // Joints in the order of their child links, so joint i's child is link i + 1.
+    let mut joints = Vec::with_capacity(robot.joints.len());
+    for &old_child in tree.order.iter().skip(1) {
+        let j = &robot.joints[tree.parent_of[&old_child]];
+        let child = tree.new_index[&old_child];
+        let parent = tree.new_index[&tree.by_name[j.parent.link.as_str()]];
+        links[child].parent_joint = Some(joints.len());
+        joints.push(joint(j, parent, child, origin)?);
+    }
+    apply_armature(&mut joints, &ext, origin)?;
+    let actuators = position_actuators(&ext, &joints, origin)?;
+    Ok(RobotDescription {
+        name: robot.name,
+        links,
+        joints,
+        actuators,
+    })
+}
+
+/// Named material colours: the robot's `<material>`s, then those defined inside visuals.
+fn named_colours(robot: &urdf_rs::Robot) -> BTreeMap<String, [f64; 4]> {
     let mut named = BTreeMap::new();
     for m in &robot.materials {
         if let Some(c) = &m.color {
@@ -271,7 +301,23 @@ fn build(
             }
         }
     }
+    named
+}
 
+/// The link tree of a URDF, checked: unique names, joints between existing links, one
+/// parent per child, one root, no loops.
+struct Tree<'a> {
+    /// Link name → index in the URDF.
+    by_name: BTreeMap<&'a str, usize>,
+    /// Child link (URDF index) → its joint.
+    parent_of: BTreeMap<usize, usize>,
+    /// URDF link indices breadth-first from the root: parents before children.
+    order: Vec<usize>,
+    /// URDF link index → index in `order`.
+    new_index: BTreeMap<usize, usize>,
+}
+
+fn tree_order<'a>(robot: &'a urdf_rs::Robot, origin: &str) -> Result<Tree<'a>> {
     // Unique link names.
     let mut by_name: BTreeMap<&str, usize> = BTreeMap::new();
     for (i, l) in robot.links.iter().enumerate() {
@@ -354,7 +400,20 @@ fn build(
         .enumerate()
         .map(|(new, &old)| (old, new))
         .collect();
+    Ok(Tree {
+        by_name,
+        parent_of,
+        order,
+        new_index,
+    })
+}
 
+/// The `<contact_material>` of each link that has one, checked.
+fn contact_materials<'a>(
+    ext: &'a ExtBlock,
+    by_name: &BTreeMap<&str, usize>,
+    origin: &str,
+) -> Result<BTreeMap<&'a str, ContactMaterial>> {
     let mut materials: BTreeMap<&str, ContactMaterial> = BTreeMap::new();
     for m in &ext.contact_material {
         if !by_name.contains_key(m.link.as_str()) {
@@ -391,159 +450,160 @@ fn build(
         }
         materials.insert(m.link.as_str(), cm);
     }
+    Ok(materials)
+}
 
-    let mut links = Vec::with_capacity(order.len());
-    for &old in &order {
-        let l = &robot.links[old];
-        let mass = l.inertial.mass.value;
-        if !mass.is_finite() || mass < 0.0 {
-            return Err(invalid(
-                origin,
-                format!("link `{}` has invalid mass {mass}", l.name),
-            ));
-        }
-        let i = &l.inertial.inertia;
-        let inertia = Matrix3::new(
-            i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
-        );
-        if inertia.iter().any(|v| !v.is_finite()) || i.ixx < 0.0 || i.iyy < 0.0 || i.izz < 0.0 {
-            return Err(invalid(
-                origin,
-                format!("link `{}` has an invalid inertia tensor", l.name),
-            ));
-        }
-        if mass > 0.0 {
-            let ev = inertia.symmetric_eigenvalues();
-            let (a, b, c) = (ev[0], ev[1], ev[2]);
-            let tol = 1e-9 * (a + b + c).abs().max(1e-12);
-            if ev.iter().any(|&e| e < -tol) || a + b < c - tol || a + c < b - tol || b + c < a - tol
-            {
-                return Err(invalid(
-                    origin,
-                    format!(
-                        "link `{}`: inertia violates the triangle inequality",
-                        l.name
-                    ),
-                ));
-            }
-        }
-        let inertial = (mass > 0.0).then(|| Inertial {
-            mass,
-            origin: pose(&l.inertial.origin),
-            inertia,
-        });
-        let mut visuals = Vec::new();
-        for (k, v) in l.visual.iter().enumerate() {
-            let what = format!("visual {k} of link `{}`", l.name);
-            visuals.push(Geom {
-                name: v.name.clone(),
-                origin: pose(&v.origin),
-                shape: shape(&v.geometry, &what, origin, None)?,
-                rgba: rgba(&v.material, &named, &what, origin)?,
-            });
-        }
-        let colour = visuals
-            .first()
-            .map(|v| v.rgba)
-            .unwrap_or([0.7, 0.7, 0.7, 1.0]);
-        let mut collisions = Vec::new();
-        for (k, c) in l.collision.iter().enumerate() {
-            let what = format!("collision {k} of link `{}`", l.name);
-            collisions.push(Geom {
-                name: c.name.clone(),
-                origin: pose(&c.origin),
-                shape: shape(&c.geometry, &what, origin, Some(meshes))?,
-                rgba: colour,
-            });
-        }
-        links.push(Link {
-            name: l.name.clone(),
-            parent_joint: None,
-            inertial,
-            visuals,
-            collisions,
-            material: materials.get(l.name.as_str()).cloned().unwrap_or_default(),
-        });
+/// One link: its mass properties (checked for a physical inertia), visuals and collisions.
+fn link(
+    l: &urdf_rs::Link,
+    named: &BTreeMap<String, [f64; 4]>,
+    materials: &BTreeMap<&str, ContactMaterial>,
+    origin: &str,
+    meshes: MeshFiles,
+) -> Result<Link> {
+    let mass = l.inertial.mass.value;
+    if !mass.is_finite() || mass < 0.0 {
+        return Err(invalid(
+            origin,
+            format!("link `{}` has invalid mass {mass}", l.name),
+        ));
     }
-
-    // Joints in the order of their child links, so joint i's child is link i + 1.
-    let mut joints = Vec::with_capacity(robot.joints.len());
-    for &old_child in order.iter().skip(1) {
-        let j = &robot.joints[parent_of[&old_child]];
-        let kind = match j.joint_type {
-            urdf_rs::JointType::Fixed => JointKind::Fixed,
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
-            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-            ref other => {
-                return Err(invalid(
-                    origin,
-                    format!("joint `{}` has unsupported type {other:?}", j.name),
-                ))
-            }
-        };
-        let axis_v = Vector3::from(j.axis.xyz.0);
-        if kind != JointKind::Fixed
-            && !(axis_v.norm() > 1e-9 && axis_v.iter().all(|v| v.is_finite()))
-        {
-            return Err(invalid(
-                origin,
-                format!("joint `{}` has a zero or invalid axis", j.name),
-            ));
-        }
-        let axis = Unit::new_normalize(if axis_v.norm() > 1e-9 {
-            axis_v
-        } else {
-            Vector3::x()
-        });
-        let limits = match j.joint_type {
-            urdf_rs::JointType::Continuous => [f64::NEG_INFINITY, f64::INFINITY],
-            _ if kind == JointKind::Fixed => [0.0, 0.0],
-            _ => [j.limit.lower, j.limit.upper],
-        };
-        if kind != JointKind::Fixed && !(limits[0] <= limits[1]) {
+    let i = &l.inertial.inertia;
+    let inertia = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
+    if inertia.iter().any(|v| !v.is_finite()) || i.ixx < 0.0 || i.iyy < 0.0 || i.izz < 0.0 {
+        return Err(invalid(
+            origin,
+            format!("link `{}` has an invalid inertia tensor", l.name),
+        ));
+    }
+    if mass > 0.0 {
+        let ev = inertia.symmetric_eigenvalues();
+        let (a, b, c) = (ev[0], ev[1], ev[2]);
+        let tol = 1e-9 * (a + b + c).abs().max(1e-12);
+        if ev.iter().any(|&e| e < -tol) || a + b < c - tol || a + c < b - tol || b + c < a - tol {
             return Err(invalid(
                 origin,
                 format!(
-                    "joint `{}`: lower limit {} exceeds upper {}",
-                    j.name, limits[0], limits[1]
+                    "link `{}`: inertia violates the triangle inequality",
+                    l.name
                 ),
             ));
         }
-        let (damping, friction) = j
-            .dynamics
-            .as_ref()
-            .map(|d| (d.damping, d.friction))
-            .unwrap_or((0.0, 0.0));
-        for (name, v) in [
-            ("damping", damping),
-            ("friction", friction),
-            ("effort", j.limit.effort),
-        ] {
-            if !v.is_finite() || v < 0.0 {
-                return Err(invalid(
-                    origin,
-                    format!("joint `{}`: {name} must be >= 0, got {v}", j.name),
-                ));
-            }
-        }
-        let child = new_index[&old_child];
-        let parent = new_index[&by_name[j.parent.link.as_str()]];
-        links[child].parent_joint = Some(joints.len());
-        joints.push(Joint {
-            name: j.name.clone(),
-            kind,
-            parent,
-            child,
-            origin: pose(&j.origin),
-            axis,
-            limits,
-            effort: j.limit.effort,
-            damping,
-            friction,
-            armature: 0.0,
+    }
+    let inertial = (mass > 0.0).then(|| Inertial {
+        mass,
+        origin: pose(&l.inertial.origin),
+        inertia,
+    });
+    let mut visuals = Vec::new();
+    for (k, v) in l.visual.iter().enumerate() {
+        let what = format!("visual {k} of link `{}`", l.name);
+        visuals.push(Geom {
+            name: v.name.clone(),
+            origin: pose(&v.origin),
+            shape: shape(&v.geometry, &what, origin, None)?,
+            rgba: rgba(&v.material, named, &what, origin)?,
         });
     }
+    let colour = visuals
+        .first()
+        .map(|v| v.rgba)
+        .unwrap_or([0.7, 0.7, 0.7, 1.0]);
+    let mut collisions = Vec::new();
+    for (k, c) in l.collision.iter().enumerate() {
+        let what = format!("collision {k} of link `{}`", l.name);
+        collisions.push(Geom {
+            name: c.name.clone(),
+            origin: pose(&c.origin),
+            shape: shape(&c.geometry, &what, origin, Some(meshes))?,
+            rgba: colour,
+        });
+    }
+    Ok(Link {
+        name: l.name.clone(),
+        parent_joint: None,
+        inertial,
+        visuals,
+        collisions,
+        material: materials.get(l.name.as_str()).cloned().unwrap_or_default(),
+    })
+}
 
+/// One joint between links `parent` and `child` (our indices), checked.
+fn joint(j: &urdf_rs::Joint, parent: usize, child: usize, origin: &str) -> Result<Joint> {
+    let kind = match j.joint_type {
+        urdf_rs::JointType::Fixed => JointKind::Fixed,
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
+        urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+        ref other => {
+            return Err(invalid(
+                origin,
+                format!("joint `{}` has unsupported type {other:?}", j.name),
+            ))
+        }
+    };
+    let axis_v = Vector3::from(j.axis.xyz.0);
+    if kind != JointKind::Fixed && !(axis_v.norm() > 1e-9 && axis_v.iter().all(|v| v.is_finite())) {
+        return Err(invalid(
+            origin,
+            format!("joint `{}` has a zero or invalid axis", j.name),
+        ));
+    }
+    let axis = Unit::new_normalize(if axis_v.norm() > 1e-9 {
+        axis_v
+    } else {
+        Vector3::x()
+    });
+    let limits = match j.joint_type {
+        urdf_rs::JointType::Continuous => [f64::NEG_INFINITY, f64::INFINITY],
+        _ if kind == JointKind::Fixed => [0.0, 0.0],
+        _ => [j.limit.lower, j.limit.upper],
+    };
+    if kind != JointKind::Fixed && !(limits[0] <= limits[1]) {
+        return Err(invalid(
+            origin,
+            format!(
+                "joint `{}`: lower limit {} exceeds upper {}",
+                j.name, limits[0], limits[1]
+            ),
+        ));
+    }
+    let (damping, friction) = j
+        .dynamics
+        .as_ref()
+        .map(|d| (d.damping, d.friction))
+        .unwrap_or((0.0, 0.0));
+    for (name, v) in [
+        ("damping", damping),
+        ("friction", friction),
+        ("effort", j.limit.effort),
+    ] {
+        if !v.is_finite() || v < 0.0 {
+            return Err(invalid(
+                origin,
+                format!("joint `{}`: {name} must be >= 0, got {v}", j.name),
+            ));
+        }
+    }
+    Ok(Joint {
+        name: j.name.clone(),
+        kind,
+        parent,
+        child,
+        origin: pose(&j.origin),
+        axis,
+        limits,
+        effort: j.limit.effort,
+        damping,
+        friction,
+        armature: 0.0,
+    })
+}
+
+/// `<joint_armature>`: reflected rotor inertia on movable joints.
+fn apply_armature(joints: &mut [Joint], ext: &ExtBlock, origin: &str) -> Result<()> {
     for a in &ext.joint_armature {
         let Some(j) = joints
             .iter_mut()
@@ -568,6 +628,15 @@ fn build(
         }
         j.armature = a.value;
     }
+    Ok(())
+}
+
+/// `<position_actuator>`s on movable joints, checked.
+fn position_actuators(
+    ext: &ExtBlock,
+    joints: &[Joint],
+    origin: &str,
+) -> Result<Vec<PositionActuator>> {
     let mut actuators = Vec::new();
     for a in &ext.position_actuator {
         if !joints
@@ -597,13 +666,7 @@ fn build(
             ctrl_range: [a.ctrl_lower, a.ctrl_upper],
         });
     }
-
-    Ok(RobotDescription {
-        name: robot.name,
-        links,
-        joints,
-        actuators,
-    })
+    Ok(actuators)
 }
 
 #[cfg(test)]
