@@ -213,7 +213,10 @@ pub fn run(args: SimArgs) -> Result<()> {
             let c = scene.condition()?;
             print!(
                 "{}",
-                vtlift_sim::mjcf::scene_xml(&vtlift_sim::assets::panda(), &c)
+                vtlift_sim::mjcf::scene_xml(
+                    &vtlift_sim::assets::panda(),
+                    &vtlift_sim::scene::Scene::of(&c)
+                )
             );
         }
     }

@@ -1,4 +1,4 @@
-//! MJCF generation: the lift scene of one condition as a MuJoCo model, built from the same
+//! MJCF generation: the lift scene (statics, robot, the box of a [`Scene`]) as a MuJoCo model, built from the same
 //! robot description and scene constants the rapier backend uses.
 //!
 //! Physics options follow robosuite 1.5.1's Lift (timestep 0.002 s, Euler, elliptic cone,
@@ -8,9 +8,9 @@
 //! of the two geoms' materials: element-wise maximum friction, maximum condim, mean solref.
 //! Always compiled (no native code), so `vtlift sim mjcf` can print it in any build.
 use crate::backend::collision::{self, Class};
-use crate::condition::Condition;
 use crate::robot::description::{ContactMaterial, GeomShape, JointKind, RobotDescription};
 use crate::scene;
+use crate::scene::Scene;
 use nalgebra::{Isometry3, Matrix3};
 use std::fmt::Write;
 
@@ -123,9 +123,9 @@ fn shape_attrs(s: &GeomShape, meshes: &mut Meshes) -> String {
     }
 }
 
-/// The MJCF of the lift scene for `condition`, robot at q = 0 (the backend sets the reset
+/// The MJCF of the lift scene with the box of `spec`, robot at q = 0 (the backend sets the reset
 /// posture after compiling).
-pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
+pub fn scene_xml(robot: &RobotDescription, spec: &Scene) -> String {
     let mut x = String::new();
     let mut geoms: Vec<PairGeom> = Vec::new();
     let _ = writeln!(x, r#"<mujoco model="vtlift_lift">"#);
@@ -177,7 +177,7 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
         li: usize,
         depth: usize,
         origin: Isometry3<f64>,
-        cond: &Condition,
+        cond: &Scene,
         (x, geoms, meshes): (&mut String, &mut Vec<PairGeom>, &mut Meshes),
     ) {
         let pad = "  ".repeat(depth);
@@ -276,7 +276,7 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
         0,
         2,
         scene::robot_base(),
-        condition,
+        spec,
         (&mut x, &mut geoms, &mut meshes),
     );
     if !meshes.0.is_empty() {
@@ -284,23 +284,23 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
     }
 
     // The box.
-    let inertia = scene::box_inertia(condition.mass, condition.half_size);
+    let inertia = scene::box_inertia(spec.box_mass, spec.box_half_size);
     let _ = writeln!(
         x,
         r#"    <body name="{CUBE_BODY}" pos="{}">"#,
-        v3(&condition.cube_init)
+        v3(&spec.box_start)
     );
     let _ = writeln!(x, r#"      <freejoint name="cube_joint"/>"#);
     let _ = writeln!(
         x,
         r#"      <inertial pos="0 0 0" mass="{}" diaginertia="{}"/>"#,
-        n(condition.mass),
+        n(spec.box_mass),
         v3(&inertia)
     );
     let _ = writeln!(
         x,
         r#"      <geom name="{CUBE_GEOM}" type="box" size="{}" contype="0" conaffinity="0" mass="0"/>"#,
-        v3(&condition.half_size)
+        v3(&spec.box_half_size)
     );
     let _ = writeln!(x, "    </body>");
     let _ = writeln!(x, "  </worldbody>");
@@ -308,7 +308,7 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
         friction: scene::CUBE_FRICTION,
         ..ContactMaterial::default()
     };
-    cube_mat.friction[0] = condition.friction;
+    cube_mat.friction[0] = spec.friction;
     geoms.push(PairGeom {
         name: CUBE_GEOM.into(),
         class: Class::Cube,
@@ -358,8 +358,8 @@ pub fn scene_xml(robot: &RobotDescription, condition: &Condition) -> String {
             n(a.kp),
             n(a.ctrl_range[0]),
             n(a.ctrl_range[1]),
-            n(-condition.actuator_cap),
-            n(condition.actuator_cap)
+            n(-spec.finger_force_cap),
+            n(spec.finger_force_cap)
         );
     }
     let _ = writeln!(x, "  </actuator>");
@@ -374,7 +374,7 @@ mod tests {
     #[test]
     fn scene_has_the_studys_pad_contact_settings() {
         let c = crate::condition::study_test_conditions()[0].clone();
-        let xml = scene_xml(&crate::assets::panda(), &c);
+        let xml = scene_xml(&crate::assets::panda(), &Scene::of(&c));
         // Pad–box: condim 3, friction (μ, μ, 0.05, 1e-4, 1e-4), solref mean (0.015, 0.75).
         let pad = link_geom_name("panda_leftfinger_tip", 0);
         let line = xml
@@ -402,7 +402,7 @@ mod tests {
     #[test]
     fn finger_and_hand_hulls_are_mesh_assets_paired_as_robosuite_filters_them() {
         let c = crate::condition::study_test_conditions()[0].clone();
-        let xml = scene_xml(&crate::assets::panda(), &c);
+        let xml = scene_xml(&crate::assets::panda(), &Scene::of(&c));
         // One asset per distinct hull (both fingers share one), before the worldbody.
         let assets = xml.find("<asset>").expect("asset block");
         assert!(assets < xml.find("<worldbody>").unwrap());

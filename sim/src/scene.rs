@@ -3,6 +3,74 @@
 //! World frame: z up, origin at the floor under the table centre; metres, kilograms, seconds.
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
+use crate::condition::Condition;
+use crate::error::{Result, SimError};
+
+/// What an engine builds for one episode besides the robot and the statics of this module:
+/// the box and the finger actuators' force cap. The study's protocol fills it from a
+/// condition ([`Scene::of`]); a differential test of another scene builds one directly, no
+/// study condition needed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scene {
+    /// Box half extents (m).
+    pub box_half_size: [f64; 3],
+    /// Box mass (kg); its inertia is a solid box's ([`box_inertia`]).
+    pub box_mass: f64,
+    /// Box centre at reset (world, m), upright.
+    pub box_start: [f64; 3],
+    /// Sliding friction of the box and of every finger geometry (pads and hulls).
+    pub friction: f64,
+    /// Force cap of each finger position actuator (N).
+    pub finger_force_cap: f64,
+}
+
+impl Scene {
+    /// The scene of a protocol condition.
+    pub fn of(c: &Condition) -> Scene {
+        Scene {
+            box_half_size: c.half_size,
+            box_mass: c.mass,
+            box_start: c.cube_init,
+            friction: c.friction,
+            finger_force_cap: c.actuator_cap,
+        }
+    }
+
+    /// Checks that the scene is physical: a box of positive size (each half extent below
+    /// 0.2 m) and mass at a finite start, positive friction and force cap.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &str, value: f64, why: &str| {
+            Err(SimError::InvalidParameter {
+                name: format!("scene: {name}"),
+                value,
+                why: why.into(),
+            })
+        };
+        for (k, h) in self.box_half_size.iter().enumerate() {
+            if !(h.is_finite() && *h > 0.0 && *h < 0.2) {
+                return bad(
+                    ["half_x", "half_y", "half_z"][k],
+                    *h,
+                    "must be in (0, 0.2) m",
+                );
+            }
+        }
+        for (name, v, unit) in [
+            ("box_mass", self.box_mass, "kg"),
+            ("friction", self.friction, "1"),
+            ("finger_force_cap", self.finger_force_cap, "N"),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(name, v, &format!("must be positive ({unit})"));
+            }
+        }
+        if let Some(v) = self.box_start.iter().find(|v| !v.is_finite()) {
+            return bad("box_start", *v, "must be finite");
+        }
+        Ok(())
+    }
+}
+
 /// Physics timestep of one substep (s).
 pub const TIMESTEP_S: f64 = 0.002;
 /// Substeps per control action.

@@ -107,7 +107,8 @@ impl Sim {
     /// Resets to `condition`: robot at the reset posture, gripper state zero, OSC goal at the
     /// current grip-site pose, substep peak zero.
     pub fn reset(&mut self, condition: &Condition) -> Result<()> {
-        self.backend.reset(condition)?;
+        condition.validate()?;
+        self.backend.reset(&crate::scene::Scene::of(condition))?;
         self.gripper.reset();
         self.backend.set_finger_targets(self.gripper.targets())?;
         self.backend.set_arm_torques(&[0.0; 7])?;

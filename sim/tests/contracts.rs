@@ -64,6 +64,7 @@ for_each_backend!(
     same_condition_gives_byte_identical_substep_traces,
     bad_input_is_a_clear_error,
     a_blown_up_simulation_is_reported,
+    an_engine_builds_a_scene_of_its_own_without_a_study_condition,
 );
 
 fn resting_box_support_force_equals_weight(kind: BackendKind) {
@@ -108,7 +109,7 @@ fn joint_torque_gives_the_acceleration_the_mass_matrix_predicts(kind: BackendKin
     let g = Vector3::from(scene::GRAVITY);
     let mut rng = vtlift_rng::Rng::for_purpose(5, "torque-test");
     for trial in 0..4 {
-        be.reset(&c).unwrap();
+        be.reset(&vtlift_sim::scene::Scene::of(&c)).unwrap();
         let q = be.qpos();
         let kin = model.kinematics(&q);
         let bias = model.bias(&kin, &[0.0; 9], &g);
@@ -316,4 +317,53 @@ fn a_blown_up_simulation_is_reported(kind: BackendKind) {
     }
     let e = err.expect("divergence detected");
     assert!(e.to_string().contains("blew up"), "{e}");
+}
+
+fn an_engine_builds_a_scene_of_its_own_without_a_study_condition(kind: BackendKind) {
+    // A box no study geometry has (tall and thin, heavy, off-centre), from a scene
+    // description alone: it rests where it was put and the table carries its weight.
+    let spec = scene::Scene {
+        box_half_size: [0.012, 0.04, 0.05],
+        box_mass: 0.8,
+        box_start: [0.05, 0.02, scene::TABLE_TOP_Z + 0.05 + 0.001],
+        friction: 1.2,
+        finger_force_cap: 5.0,
+    };
+    let robot = vtlift_sim::assets::panda();
+    let model = RobotModel::new(robot.clone(), scene::robot_base());
+    let mut be = backend::create_with(kind, robot).unwrap();
+    be.reset(&spec).unwrap();
+    let g = Vector3::from(scene::GRAVITY);
+    let mut contacts = Vec::new();
+    for _ in 0..250 {
+        // Hold the arm still at its reset posture (gravity and Coriolis compensated).
+        let (q, v) = (be.qpos(), be.qvel());
+        let bias = model.bias(&model.kinematics(&q), &v, &g);
+        let tau: [f64; 7] = std::array::from_fn(|i| bias[i]);
+        be.set_arm_torques(&tau).unwrap();
+        be.step().unwrap();
+    }
+    let p = be.cube_pose().translation.vector;
+    let rest = [spec.box_start[0], spec.box_start[1], scene::TABLE_TOP_Z + 0.05];
+    for k in 0..3 {
+        assert!((p[k] - rest[k]).abs() < 1e-3, "{kind:?}: box at {p:?}, expected {rest:?}");
+    }
+    be.cube_contacts(&mut contacts);
+    let support: f64 = contacts
+        .iter()
+        .filter(|c| c.partner == Partner::Table)
+        .map(|c| c.force.z)
+        .sum();
+    let w = spec.box_mass * 9.81;
+    assert!((support - w).abs() < 0.01 * w, "{kind:?}: support {support} vs weight {w}");
+    assert!(be.finger_forces().iter().all(|f| f.abs() <= spec.finger_force_cap + 1e-9));
+    // A scene that is not physical is refused, naming what is wrong.
+    let e = be
+        .reset(&scene::Scene {
+            box_mass: -1.0,
+            ..spec
+        })
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("box_mass") && e.contains("must be positive"), "{e}");
 }

@@ -21,8 +21,10 @@ fn robot_model_matches_mujoco() {
         let robot = vtlift_sim::assets::panda();
         let model = RobotModel::new(robot.clone(), scene::robot_base());
         let mut be = MujocoBackend::new(robot).unwrap();
-        be.reset(&vtlift_sim::condition::study_test_conditions()[0])
-            .unwrap();
+        be.reset(&scene::Scene::of(
+            &vtlift_sim::condition::study_test_conditions()[0],
+        ))
+        .unwrap();
         let names: Vec<&str> = scene::ARM_JOINTS
             .iter()
             .chain(scene::FINGER_JOINTS.iter())

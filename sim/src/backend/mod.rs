@@ -17,7 +17,6 @@
 pub mod collision;
 pub mod rapier;
 
-use crate::condition::Condition;
 use crate::error::Result;
 use nalgebra::{Isometry3, Vector3};
 
@@ -124,10 +123,10 @@ pub trait Backend: Send {
     /// the physics fingerprint of every record, see [`crate::provenance`]).
     fn parameters(&self) -> String;
 
-    /// Rebuilds the scene for `condition`: robot at the reset posture with zero velocity, box at
-    /// `cube_init` with the condition's size, mass, solid-box inertia and friction (also set on
-    /// every finger geometry), finger actuators capped at `actuator_cap`, time 0.
-    fn reset(&mut self, condition: &Condition) -> Result<()>;
+    /// Rebuilds the world for `scene`: robot at the reset posture with zero velocity, box at
+    /// `box_start` with the scene's size, mass, solid-box inertia and friction (also set on
+    /// every finger geometry), finger actuators capped at `finger_force_cap`, time 0.
+    fn reset(&mut self, scene: &crate::scene::Scene) -> Result<()>;
 
     /// Sets the seven arm joint torques (N m) applied during the following substeps.
     fn set_arm_torques(&mut self, torques: &[f64; 7]) -> Result<()>;

@@ -7,11 +7,11 @@
 //! read with `mj_contactForce` after every `mj_step`, exactly as the study did.
 use super::{MjError, MjSim, MjWarning, ObjKind};
 use crate::backend::{collision, Backend, CubeContact, Partner};
-use crate::condition::Condition;
 use crate::error::{check_finite, Result, SimError};
 use crate::mjcf;
 use crate::robot::description::RobotDescription;
 use crate::scene;
+use crate::scene::Scene;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 fn engine(e: MjError) -> SimError {
@@ -68,9 +68,9 @@ impl MujocoBackend {
         self.model.as_mut().map(|m| &mut m.sim)
     }
 
-    fn build(&self, cond: &Condition) -> Result<Model> {
-        cond.validate()?;
-        let xml = mjcf::scene_xml(&self.robot, cond);
+    fn build(&self, scene: &Scene) -> Result<Model> {
+        scene.validate()?;
+        let xml = mjcf::scene_xml(&self.robot, scene);
         let mut sim = MjSim::from_xml_str(&xml).map_err(engine)?;
         let id = |sim: &MjSim, kind, name: &str| {
             sim.name_to_id(kind, name).ok_or_else(|| SimError::Engine {
@@ -155,8 +155,8 @@ impl Backend for MujocoBackend {
         format!("mujoco {}", super::sim::MUJOCO_VERSION)
     }
 
-    fn reset(&mut self, condition: &Condition) -> Result<()> {
-        self.model = Some(self.build(condition)?);
+    fn reset(&mut self, scene: &Scene) -> Result<()> {
+        self.model = Some(self.build(scene)?);
         Ok(())
     }
 

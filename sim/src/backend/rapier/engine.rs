@@ -3,11 +3,11 @@
 use super::super::collision::{self, Class};
 use super::super::{Backend, CubeContact, Partner};
 use super::{HullMount, RapierParams};
-use crate::condition::Condition;
 use crate::error::{check_finite, Result, SimError};
 use crate::robot::description::{GeomShape, JointKind, RobotDescription};
 use crate::robot::RobotModel;
 use crate::scene;
+use crate::scene::Scene;
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 use rapier3d::utils::OrthonormalBasis;
@@ -250,8 +250,8 @@ impl Backend for RapierBackend {
         )
     }
 
-    fn reset(&mut self, condition: &Condition) -> Result<()> {
-        self.world = Some(self.build(condition)?);
+    fn reset(&mut self, scene: &Scene) -> Result<()> {
+        self.world = Some(self.build(scene)?);
         Ok(())
     }
 

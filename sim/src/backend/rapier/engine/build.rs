@@ -27,18 +27,18 @@ struct Joints {
 }
 
 impl RapierBackend {
-    pub(super) fn build(&self, cond: &Condition) -> Result<World> {
-        cond.validate()?;
+    pub(super) fn build(&self, scene: &Scene) -> Result<World> {
+        scene.validate()?;
         let mut pw = self.physics_world();
         let mut partners = Vec::new();
         add_table_and_floor(&mut pw, &mut partners);
-        let (cube, cube_collider) = add_box(&mut pw, cond);
+        let (cube, cube_collider) = add_box(&mut pw, scene);
         let q0 = scene::reset_qpos();
         let kin = self.model.kinematics(&q0);
         let group = self.body_groups();
         let handles = self.add_robot_bodies(&mut pw, &kin, &group)?;
         let robot_bodies = handles.iter().flatten().copied().collect();
-        self.add_robot_colliders(&mut pw, cond, &kin, &group, &handles, &mut partners)?;
+        self.add_robot_colliders(&mut pw, scene, &kin, &group, &handles, &mut partners)?;
         let joints = self.add_joints(&mut pw, &kin, &group, &handles)?;
         let multibody_of = joints.dofs[0].child;
         let dofs = self.settle(&mut pw, joints, &q0)?;
@@ -53,7 +53,7 @@ impl RapierBackend {
             torques: [0.0; 7],
             targets: [q0[7], q0[8]],
             forces: [0.0; 2],
-            cap: cond.actuator_cap,
+            cap: scene.finger_force_cap,
             time: 0.0,
         })
     }
@@ -178,7 +178,7 @@ impl RapierBackend {
     fn add_robot_colliders(
         &self,
         pw: &mut PhysicsWorld,
-        cond: &Condition,
+        scene: &Scene,
         kin: &Kinematics,
         group: &[usize],
         handles: &[Option<RigidBodyHandle>],
@@ -201,7 +201,7 @@ impl RapierBackend {
                 None => Partner::Other,
             };
             let friction = if class.finger().is_some() {
-                cond.friction
+                scene.friction
             } else {
                 link.material.friction[0]
             };
@@ -430,24 +430,24 @@ fn add_table_and_floor(pw: &mut PhysicsWorld, partners: &mut Partners) {
     partners.push((h, Partner::Floor, Class::Floor));
 }
 
-/// The box of the condition: its mass, inertia, size, friction and start pose.
-fn add_box(pw: &mut PhysicsWorld, cond: &Condition) -> (RigidBodyHandle, ColliderHandle) {
-    let inertia = scene::box_inertia(cond.mass, cond.half_size);
+/// The box of the scene: its mass, inertia, size, friction and start pose.
+fn add_box(pw: &mut PhysicsWorld, spec: &Scene) -> (RigidBodyHandle, ColliderHandle) {
+    let inertia = scene::box_inertia(spec.box_mass, spec.box_half_size);
     let cube = pw.bodies.insert(
         RigidBodyBuilder::dynamic()
-            .translation(v3(&Vector3::from(cond.cube_init)))
+            .translation(v3(&Vector3::from(spec.box_start)))
             .additional_mass_properties(MassProperties::new(
                 Vector::ZERO,
-                cond.mass as f32,
+                spec.box_mass as f32,
                 Vector::new(inertia[0] as f32, inertia[1] as f32, inertia[2] as f32),
             ))
             .can_sleep(false),
     );
-    let [hx, hy, hz] = cond.half_size;
+    let [hx, hy, hz] = spec.box_half_size;
     let collider = pw.colliders.insert_with_parent(
         material(
             ColliderBuilder::cuboid(hx as f32, hy as f32, hz as f32),
-            cond.friction,
+            spec.friction,
         )
         .collision_groups(groups(Class::Cube)),
         cube,
