@@ -142,22 +142,9 @@ fn vs_torch(ours: &Value, t: &Value, path: &std::path::Path) -> Value {
     Value::Object(out)
 }
 
-/// The CPU's model name (from /proc/cpuinfo) and the NN kernels' SIMD level, for every figure.
+/// The CPU's model name and the NN kernels' SIMD level, for every figure.
 fn machine() -> Value {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|s| s.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".into());
-    json!({
-        "cpu": model,
-        "cores": std::thread::available_parallelism().map_or(1, |n| n.get()),
-        "simd": format!("{:?}", vtlift_learning::kernels::simd::level()),
-    })
+    serde_json::to_value(vtlift_models::machine()).expect("a machine serialises")
 }
 
 /// CPU seconds this process has used (user + system), from /proc/self/stat; `None` elsewhere.

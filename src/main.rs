@@ -11,6 +11,7 @@ mod params_cmd;
 mod plan_cmd;
 mod progress;
 mod protocol_cmd;
+mod publish_cmd;
 mod report_cmd;
 mod reproduce;
 mod sim_cmd;
@@ -61,6 +62,11 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// The run as one self-contained HTML page: tables, stage times, episode explorers.
     Report(report_cmd::ReportArgs),
+    /// Tables 1 and 3 and the seed table rebuilt from a run's `eval/episodes.jsonl`.
+    Tables(publish_cmd::TablesArgs),
+    /// A finished run's results as a folder to commit (tables, figures, records, stage log,
+    /// report) with a README naming the commit, command, machines and time.
+    Publish(publish_cmd::PublishArgs),
     /// Parameter counts of every network.
     Params(params_cmd::ParamsArgs),
     /// Executed alternative-action branches: action-effect accuracy (study Figure 2).
@@ -88,6 +94,8 @@ fn main() -> anyhow::Result<()> {
         Command::Forecast(args) => forecast_cmd::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Report(args) => report_cmd::run(args),
+        Command::Tables(args) => publish_cmd::tables(args),
+        Command::Publish(args) => publish_cmd::publish(args),
         Command::Params(args) => params_cmd::run(args),
         Command::Branches(args) => branches_cmd::run(args),
         Command::Bench(args) => bench::run(args),

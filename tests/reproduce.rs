@@ -103,6 +103,56 @@ fn smoke_preset_runs_every_stage_and_tables_follow_the_records() {
     );
     assert!(page.contains("\"Model+guard\"") && page.contains("\"WM-RL VT\""));
 
+    // Issue 22: the run published as a folder to commit; its tables rebuild from its
+    // records, its README names the program and this sitting.
+    let publ = out.with_extension("published");
+    let _ = std::fs::remove_dir_all(&publ);
+    let vt = |args: &[&std::ffi::OsStr]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_vtlift"))
+            .args(args)
+            .output()
+            .expect("run vtlift");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    vt(&[
+        "publish".as_ref(),
+        out.as_os_str(),
+        "--out".as_ref(),
+        publ.as_os_str(),
+    ]);
+    let readme = std::fs::read_to_string(publ.join("README.md")).unwrap();
+    assert!(
+        readme.contains("136 executions") && readme.contains("## Sittings"),
+        "{readme}"
+    );
+    assert!(readme.contains("(git "), "{readme}");
+    for f in [
+        "eval/episodes.jsonl",
+        "eval/table1.md",
+        "forecast/table2.md",
+        "branches/figure2.svg",
+        "stress/stress_table.md",
+        "report/index.html",
+    ] {
+        assert!(publ.join(f).exists(), "published folder lacks {f}");
+    }
+    let rebuilt = out.with_extension("rebuilt");
+    vt(&[
+        "tables".as_ref(),
+        publ.as_os_str(),
+        "--out".as_ref(),
+        rebuilt.as_os_str(),
+    ]);
+    for f in ["table1.md", "contrasts.csv", "seeds.tex"] {
+        assert_eq!(
+            std::fs::read(rebuilt.join(f)).unwrap(),
+            std::fs::read(publ.join("eval").join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&publ);
+    let _ = std::fs::remove_dir_all(&rebuilt);
+
     // Flip the joint success of FFB on the ID condition in the records.
     let table_before = std::fs::read_to_string(out.join("eval/table1.md")).unwrap();
     let mut edited = 0;

@@ -159,3 +159,33 @@ pub fn param_counts() -> Vec<(&'static str, usize)> {
         ("wm_value", wm_value.num_params()),
     ]
 }
+
+/// The machine a result was computed on: what every figure of speed and every published run
+/// names beside it.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Machine {
+    /// The CPU's model name (`/proc/cpuinfo`; `unknown` elsewhere).
+    pub cpu: String,
+    /// Cores available to this process.
+    pub cores: usize,
+    /// The SIMD level the neural-network kernels run at (`VTLIFT_SIMD` or detected).
+    pub simd: String,
+}
+
+/// This machine ([`Machine`]).
+pub fn machine() -> Machine {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into());
+    Machine {
+        cpu,
+        cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        simd: format!("{:?}", vtlift_learning::kernels::simd::level()),
+    }
+}

@@ -344,9 +344,16 @@ fn an_engine_builds_a_scene_of_its_own_without_a_study_condition(kind: BackendKi
         be.step().unwrap();
     }
     let p = be.cube_pose().translation.vector;
-    let rest = [spec.box_start[0], spec.box_start[1], scene::TABLE_TOP_Z + 0.05];
+    let rest = [
+        spec.box_start[0],
+        spec.box_start[1],
+        scene::TABLE_TOP_Z + 0.05,
+    ];
     for k in 0..3 {
-        assert!((p[k] - rest[k]).abs() < 1e-3, "{kind:?}: box at {p:?}, expected {rest:?}");
+        assert!(
+            (p[k] - rest[k]).abs() < 1e-3,
+            "{kind:?}: box at {p:?}, expected {rest:?}"
+        );
     }
     be.cube_contacts(&mut contacts);
     let support: f64 = contacts
@@ -355,8 +362,14 @@ fn an_engine_builds_a_scene_of_its_own_without_a_study_condition(kind: BackendKi
         .map(|c| c.force.z)
         .sum();
     let w = spec.box_mass * 9.81;
-    assert!((support - w).abs() < 0.01 * w, "{kind:?}: support {support} vs weight {w}");
-    assert!(be.finger_forces().iter().all(|f| f.abs() <= spec.finger_force_cap + 1e-9));
+    assert!(
+        (support - w).abs() < 0.01 * w,
+        "{kind:?}: support {support} vs weight {w}"
+    );
+    assert!(be
+        .finger_forces()
+        .iter()
+        .all(|f| f.abs() <= spec.finger_force_cap + 1e-9));
     // A scene that is not physical is refused, naming what is wrong.
     let e = be
         .reset(&scene::Scene {
@@ -365,5 +378,8 @@ fn an_engine_builds_a_scene_of_its_own_without_a_study_condition(kind: BackendKi
         })
         .unwrap_err()
         .to_string();
-    assert!(e.contains("box_mass") && e.contains("must be positive"), "{e}");
+    assert!(
+        e.contains("box_mass") && e.contains("must be positive"),
+        "{e}"
+    );
 }

@@ -39,6 +39,65 @@ pub struct StagesFile {
     pub preset: String,
     /// Its stages in the order they first ran.
     pub stages: Vec<StageLog>,
+    /// Every full run on the folder, in order (stage-only runs are not logged).
+    #[serde(default)]
+    pub sittings: Vec<Sitting>,
+}
+
+/// One run of the pipeline on a folder: when, what program on which machine, and which
+/// stages it finished. A long preset takes several.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Sitting {
+    /// Start, UTC (`YYYY-MM-DDTHH:MM:SSZ`).
+    pub started_utc: String,
+    /// The program (`vtlift <version> (git <commit>)`).
+    pub program: String,
+    /// The machine.
+    pub machine: vtlift_models::Machine,
+    /// Worker threads asked for (0: all cores).
+    pub threads: usize,
+    /// Wall time until its last write of the log (s).
+    pub wall_s: f64,
+    /// The stages it ran to completion (reused ones are not listed).
+    pub finished: Vec<String>,
+}
+
+impl Sitting {
+    /// A sitting starting now.
+    pub fn now(threads: usize) -> Self {
+        Sitting {
+            started_utc: utc_now(),
+            program: vtlift_sim::provenance::program(),
+            machine: vtlift_models::machine(),
+            threads,
+            wall_s: 0.0,
+            finished: Vec::new(),
+        }
+    }
+}
+
+/// The current time, UTC, as `YYYY-MM-DDTHH:MM:SSZ`.
+fn utc_now() -> String {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as i64;
+    let (days, secs) = (t.div_euclid(86_400), t.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        secs / 3600,
+        secs / 60 % 60,
+        secs % 60
+    )
 }
 
 /// A run folder and its stage log.
@@ -51,6 +110,8 @@ pub(crate) struct RunDir {
     pub only: Option<Stage>,
     /// `--shard`: only these units of it.
     pub shard: Option<crate::runner::Shard>,
+    /// When this run started (its [`Sitting`]'s wall time).
+    pub started: Instant,
 }
 
 /// What a stage body returns: units (produced, reused).
@@ -113,7 +174,10 @@ impl RunDir {
         None
     }
 
-    fn save(&self) -> Result<(), PipelineError> {
+    pub fn save(&mut self) -> Result<(), PipelineError> {
+        if let (None, Some(s)) = (self.only, self.stages.sittings.last_mut()) {
+            s.wall_s = self.started.elapsed().as_secs_f64();
+        }
         let path = self.out.join("stages.json");
         let text = serde_json::to_string_pretty(&self.stages).expect("the stage log serialises");
         write_atomic(&path, text.as_bytes())?;
@@ -291,6 +355,9 @@ impl RunDir {
         log.outputs.extend(extra);
         log.outputs.sort();
         (log.wall_s, log.produced, log.reused, log.complete) = (wall_s, produced, reused, true);
+        if let Some(s) = self.stages.sittings.last_mut() {
+            s.finished.push(name.to_string());
+        }
         self.progress.line(&format!(
             "== {name}: {produced} produced, {reused} reused, {wall_s:.1} s"
         ));

@@ -41,7 +41,7 @@ mod log;
 mod summary;
 
 use log::{entries, files_with, Counts, RunDir};
-pub use log::{StageLog, StagesFile};
+pub use log::{Sitting, StageLog, StagesFile};
 pub use summary::not_evidence;
 
 /// Any error of a stage's body, kept with its chain.
@@ -333,7 +333,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
     } else {
         StagesFile {
             preset: plan.preset.name().into(),
-            stages: Vec::new(),
+            ..Default::default()
         }
     };
     if stages.preset != plan.preset.name() {
@@ -352,7 +352,11 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
         stages,
         only: opts.only,
         shard: opts.shard,
+        started: t_all,
     };
+    if opts.only.is_none() {
+        ctx.stages.sittings.push(log::Sitting::now(opts.threads));
+    }
     let engine = &opts.engine;
     let lp = plan.learner_preset;
 
@@ -506,25 +510,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
 
     // Tables 1 and 3 from the records as they are on disk now.
     ctx.progress.line("== tables");
-    let episodes = eval_dir.join("episodes.jsonl");
-    let records = runner::read_episodes(&episodes).map_err(|e| PipelineError::Stage {
-        stage: "tables".into(),
-        source: e.into(),
-    })?;
-    crate::tables::write_table_files(
-        &records,
-        &eval_dir,
-        engine.name(),
-        plan.resamples,
-        false,
-        plan.comparable,
-    )?;
-    let groups = crate::tables::group_outcomes(&records);
-    let headline = crate::tables::headline(
-        &groups,
-        plan.resamples,
-        crate::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
-    );
+    let headline = write_tables(plan, out, &eval_dir)?;
     let summary = summary::markdown(
         &ctx,
         plan,
@@ -544,12 +530,53 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
             source: format!("writing the report: {e}").into(),
         }
     })?;
+    ctx.save()?;
     Ok(Some(Outcome {
         summary,
         headline,
         report,
         tables: (eval_dir, forecast_dir),
     }))
+}
+
+/// The plan of an existing run folder: the preset its `stages.json` names.
+pub fn plan_of(run_dir: &Path) -> Result<Plan, PipelineError> {
+    let path = run_dir.join("stages.json");
+    let bad = |e: String| PipelineError::Setup(format!("reading {}: {e}", path.display()));
+    let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
+    let stages: StagesFile = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let preset = stages.preset.parse().map_err(bad)?;
+    Ok(plan(preset))
+}
+
+/// Tables 1 and 3 and the seed table (md, csv, tex) of the run folder `run_dir`, written into
+/// `out` from its `eval/episodes.jsonl` exactly as the pipeline writes them (what `vtlift
+/// tables` reruns to check a published run); returns the headline comparisons.
+pub fn write_tables(plan: &Plan, run_dir: &Path, out: &Path) -> Result<Vec<String>, PipelineError> {
+    let failed = |source: BoxError| PipelineError::Stage {
+        stage: "tables".into(),
+        source,
+    };
+    let records = runner::read_episodes(&run_dir.join("eval").join("episodes.jsonl"))
+        .map_err(|e| failed(e.into()))?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| failed(format!("creating {}: {e}", out.display()).into()))?;
+    // Every record of a run names the engine it ran on.
+    let backend = records.first().map_or("none", |r| r.backend.as_str());
+    crate::tables::write_table_files(
+        &records,
+        out,
+        backend,
+        plan.resamples,
+        false,
+        plan.comparable,
+    )?;
+    let groups = crate::tables::group_outcomes(&records);
+    Ok(crate::tables::headline(
+        &groups,
+        plan.resamples,
+        crate::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
+    ))
 }
 
 /// The imagined actors (WM-BC, WM-RL) and the reactive BC + IQL learners of every world model
