@@ -6,7 +6,15 @@ fn main() {
     println!("cargo:rerun-if-changed=.git/refs/heads");
     // A change to any source makes the tree dirty (directories are watched recursively).
     for dir in [
-        "src", "sim", "eval", "models", "learning", "files", "rng", "assets", "Cargo.toml",
+        "src",
+        "sim",
+        "eval",
+        "models",
+        "learning",
+        "files",
+        "rng",
+        "assets",
+        "Cargo.toml",
         "Cargo.lock",
     ] {
         println!("cargo:rerun-if-changed={dir}");
@@ -20,8 +28,8 @@ fn main() {
             .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
     };
     let mut commit = git(&["rev-parse", "--short=12", "HEAD"]).unwrap_or_default();
-    let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
-        .is_some_and(|s| !s.is_empty());
+    let dirty =
+        git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
     if dirty && !commit.is_empty() {
         commit += "-dirty";
     }

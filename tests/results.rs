@@ -78,7 +78,13 @@ fn an_unfinished_run_is_not_published() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(err.contains("stage `world models` is not complete"), "{err}");
-    assert!(!dir.join("pub").exists(), "nothing written for an unfinished run");
+    assert!(
+        err.contains("stage `world models` is not complete"),
+        "{err}"
+    );
+    assert!(
+        !dir.join("pub").exists(),
+        "nothing written for an unfinished run"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

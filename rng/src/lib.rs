@@ -66,6 +66,17 @@ impl Rng {
         Rng { s }
     }
 
+    /// The generator's state, to continue the stream later ([`Rng::from_state`]).
+    pub fn state(&self) -> [u64; 4] {
+        self.s
+    }
+
+    /// The stream continued from a saved [`Rng::state`]; `None` for the all-zero state,
+    /// which no stream reaches.
+    pub fn from_state(s: [u64; 4]) -> Option<Self> {
+        (s != [0; 4]).then_some(Rng { s })
+    }
+
     /// A stream from a seed and a readable purpose label.
     pub fn for_purpose(seed: u64, purpose: &str) -> Self {
         Self::from_words(seed, &[fnv1a(purpose)])

@@ -147,6 +147,72 @@ impl Adam {
         }
         Ok(())
     }
+
+    /// The moments and step counts as bytes (little-endian: parameter count, then per
+    /// parameter its step, element count, first and second moments), so a stopped run can
+    /// resume with bit-identical updates ([`Adam::restore_state`]).
+    pub fn state_bytes(&self) -> Vec<u8> {
+        let mut b = Vec::new();
+        b.extend_from_slice(&(self.state.len() as u64).to_le_bytes());
+        for st in &self.state {
+            b.extend_from_slice(&st.step.to_le_bytes());
+            b.extend_from_slice(&(st.m.len() as u64).to_le_bytes());
+            for x in st.m.iter().chain(&st.v) {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        b
+    }
+
+    /// Restores [`Adam::state_bytes`] of an optimiser of the same store; on a mismatch the
+    /// state is left unchanged.
+    pub fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        let bad = |why: &str| Error::LayoutMismatch(format!("optimiser state: {why}"));
+        let mut at = 0usize;
+        let word = |at: &mut usize| -> Result<u64> {
+            let w = bytes
+                .get(*at..*at + 8)
+                .ok_or_else(|| bad("truncated"))?
+                .try_into()
+                .expect("8 bytes");
+            *at += 8;
+            Ok(u64::from_le_bytes(w))
+        };
+        let n = word(&mut at)? as usize;
+        if n != self.state.len() {
+            return Err(bad(&format!(
+                "{n} parameters, optimiser has {}",
+                self.state.len()
+            )));
+        }
+        let mut heads = Vec::with_capacity(n);
+        for _ in 0..n {
+            let (step, len) = (word(&mut at)?, word(&mut at)? as usize);
+            heads.push((step, len, at));
+            at += 8 * len;
+            if at > bytes.len() {
+                return Err(bad("truncated"));
+            }
+        }
+        if at != bytes.len() {
+            return Err(bad("trailing bytes"));
+        }
+        let floats = |from: usize, len: usize| -> Vec<f32> {
+            bytes[from..from + 4 * len]
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
+                .collect()
+        };
+        self.state = heads
+            .into_iter()
+            .map(|(step, len, from)| State {
+                step,
+                m: floats(from, len),
+                v: floats(from + 4 * len, len),
+            })
+            .collect();
+        Ok(())
+    }
 }
 
 /// Per-step scalars of one parameter's update.

@@ -260,6 +260,22 @@ where
         self.steps
     }
 
+    /// The three optimisers' states (value, actor, critic), for a resumable checkpoint
+    /// beside the four parameter stores.
+    pub fn optimiser_states(&self) -> [Vec<u8>; 3] {
+        [0, 1, 2].map(|k| self.opts[k].state_bytes())
+    }
+
+    /// Continues from a checkpoint: the stores (`aps`, `cps`, `target`, `vps`) are set by the
+    /// caller; this restores the optimisers and the update count.
+    pub fn restore(&mut self, opts: &[Vec<u8>; 3], steps: usize) -> Result<()> {
+        for (o, b) in self.opts.iter_mut().zip(opts) {
+            o.restore_state(b)?;
+        }
+        self.steps = steps;
+        Ok(())
+    }
+
     /// Sets the learning rate of all three optimisers.
     pub fn set_lr(&mut self, lr: f32) {
         for o in &mut self.opts {

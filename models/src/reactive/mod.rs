@@ -50,6 +50,7 @@ mod learner;
 mod models;
 pub use models::{new_actor, new_critic, new_value};
 mod policy;
+pub(crate) mod resume;
 pub mod reward;
 mod train;
 

@@ -228,6 +228,14 @@ fn run(
 
     // ---- IQL ----
     let t1 = Instant::now();
+    let iql_name = method_dir_name("iql", modality, seed);
+    // A checkpoint is of this run only: same data, configuration, seed, threads, BC actor.
+    let ck_dir = super::resume::dir(out, &iql_name);
+    let ck_key = json!({
+        "run": common,
+        "bc_actor_sha256": vtlift_files::sha256_hex(&best_ps.to_safetensors(&BTreeMap::new())),
+    });
+    let ck_every = super::resume::every(cfg.iql_updates);
     let actor = (bc.actor.clone(), best_ps);
     drop(bc);
     let mut iql = IqlLearner::new(
@@ -238,10 +246,47 @@ fn run(
         par,
     );
     let mut rng = Rng::for_purpose(seed, "reactive/iql-batches");
-    let mut curve = Vec::new();
-    let mut window: Vec<[f64; 5]> = Vec::new();
-    let mut last = None;
-    for step in 1..=cfg.iql_updates {
+    let mut state = super::resume::Loop::default();
+    match super::resume::load(&ck_dir, &ck_key, &mut iql) {
+        Ok(None) => {}
+        Ok(Some(st)) => match Rng::from_state(st.rng) {
+            Some(r) if st.step < cfg.iql_updates => {
+                rng = r;
+                state = st;
+                progress(&Progress {
+                    phase: "iql",
+                    step: state.step,
+                    total: cfg.iql_updates,
+                    log: Some(format!(
+                        "iql: resumed at update {} from {}",
+                        state.step,
+                        ck_dir.display()
+                    )),
+                });
+            }
+            _ => {
+                return Err(ReactiveError::Checkpoint {
+                    path: ck_dir.clone(),
+                    reason: "a checkpoint past the run's end or with a dead batch stream".into(),
+                })
+            }
+        },
+        Err(why) => progress(&Progress {
+            phase: "iql",
+            step: 0,
+            total: cfg.iql_updates,
+            log: Some(format!(
+                "iql: checkpoint in {} not used: {why}; starting over",
+                ck_dir.display()
+            )),
+        }),
+    }
+    let (mut curve, mut window, mut last) = (
+        std::mem::take(&mut state.curve),
+        std::mem::take(&mut state.window),
+        state.last.take(),
+    );
+    for step in state.step + 1..=cfg.iql_updates {
         let idx = sample(&mut rng, train.len(), cfg.batch);
         let o = iql.step(&data.iql_batch(train, &idx)?)?;
         let mean_w = o.weights.iter().map(|&w| w as f64).sum::<f64>() / o.weights.len() as f64;
@@ -269,6 +314,17 @@ fn run(
             curve.push(m.clone());
             last = Some(m);
         }
+        if step % ck_every == 0 && step < cfg.iql_updates {
+            let now = super::resume::Loop {
+                step,
+                rng: rng.state(),
+                window: window.clone(),
+                curve: curve.clone(),
+                last: last.clone(),
+                elapsed_s: state.elapsed_s + t1.elapsed().as_secs_f64(),
+            };
+            super::resume::save(&ck_dir, &ck_key, &iql, &now)?;
+        }
         progress(&Progress {
             phase: "iql",
             step,
@@ -276,8 +332,7 @@ fn run(
             log,
         });
     }
-    let iql_wall = t1.elapsed().as_secs_f64();
-    let iql_name = method_dir_name("iql", modality, seed);
+    let iql_wall = state.elapsed_s + t1.elapsed().as_secs_f64();
     let iql_dir = out.join(&iql_name);
     start_dir(&iql_dir)?;
     save(&iql.aps, &iql_dir, "actor.safetensors", &iql_name, "actor")?;
@@ -306,8 +361,9 @@ fn run(
         "value": iql.vps.num_params(), "target_critic": iql.target.num_params(),
         "trainable": iql.aps.num_params() + iql.cps.num_params() + iql.vps.num_params(),
     });
-    side["wall_s"] = json!(t0.elapsed().as_secs_f64());
+    side["wall_s"] = json!(t0.elapsed().as_secs_f64() + state.elapsed_s);
     finish_dir(&iql_dir, &side)?;
+    super::resume::clear(&ck_dir);
     Ok(RunSummary {
         bc_dir,
         iql_dir,

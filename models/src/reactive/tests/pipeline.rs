@@ -282,3 +282,92 @@ fn adapters_load_and_stay_inside_the_training_range() {
     assert_eq!(ep.record.method, "iql-vt-s1");
     std::fs::remove_dir_all(out).unwrap();
 }
+
+/// A run stopped inside IQL resumes from its last checkpoint and ends with the same bytes as
+/// one that never stopped; a checkpoint of another run is not used.
+#[test]
+fn a_stopped_iql_run_resumes_to_the_same_bytes() {
+    let cfg = ReactiveConfig::smoke();
+    assert_eq!(crate::reactive::resume::every(cfg.iql_updates), 3);
+    let files = |dir: &std::path::Path| {
+        ["actor", "critic", "target_critic", "value"]
+            .map(|f| std::fs::read(dir.join(format!("{f}.safetensors"))).unwrap())
+    };
+    let without_times = |dir: &std::path::Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(SIDECAR)).unwrap()).unwrap();
+        for k in ["wall_s"] {
+            v[k] = serde_json::Value::Null;
+            v["bc"][k] = serde_json::Value::Null;
+            v["iql"][k] = serde_json::Value::Null;
+        }
+        v
+    };
+    let whole = tmp("resume-whole");
+    let s = train_reactive(data(), Modality::Vt, 3, &cfg, &whole, 1, &mut |_| {}).unwrap();
+    let (want, want_side) = (files(&s.iql_dir), without_times(&s.iql_dir));
+    assert!(
+        !whole.join(".partial").exists(),
+        "a finished run leaves no checkpoint"
+    );
+
+    // Stopped after IQL update 8: the checkpoint of update 6 is on disk.
+    let out = tmp("resume-stopped");
+    let stopped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut stop = |p: &crate::reactive::Progress| {
+            if p.phase == "iql" && p.step == 8 {
+                panic!("stopped")
+            }
+        };
+        train_reactive(data(), Modality::Vt, 3, &cfg, &out, 1, &mut stop)
+    }));
+    assert!(stopped.is_err());
+    let ck = out.join(".partial/iql-vt-s3");
+    let state: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ck.join("state.json")).unwrap()).unwrap();
+    assert_eq!(state["step"], 6);
+    assert!(ck.join("actor.6.safetensors").exists() && !ck.join("actor.3.safetensors").exists());
+
+    let mut logs = Vec::new();
+    let s = train_reactive(data(), Modality::Vt, 3, &cfg, &out, 1, &mut |p| {
+        logs.extend(p.log.clone())
+    })
+    .unwrap();
+    assert!(
+        logs.iter()
+            .any(|l| l.starts_with("iql: resumed at update 6")),
+        "{logs:?}"
+    );
+    assert!(
+        files(&s.iql_dir) == want,
+        "a resumed run differs from an unbroken one"
+    );
+    assert_eq!(without_times(&s.iql_dir), want_side);
+    assert!(!out.join(".partial").exists());
+
+    // Another run's checkpoint (here: another seed's key) is refused, and the run starts over.
+    let other = tmp("resume-other");
+    let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut stop = |p: &crate::reactive::Progress| {
+            if p.phase == "iql" && p.step == 4 {
+                panic!("stopped")
+            }
+        };
+        train_reactive(data(), Modality::Vt, 3, &cfg, &other, 1, &mut stop)
+    }));
+    let moved = other.join(".partial/iql-vt-s4");
+    std::fs::rename(other.join(".partial/iql-vt-s3"), &moved).unwrap();
+    let mut logs = Vec::new();
+    train_reactive(data(), Modality::Vt, 4, &cfg, &other, 1, &mut |p| {
+        logs.extend(p.log.clone())
+    })
+    .unwrap();
+    assert!(
+        logs.iter()
+            .any(|l| l.contains("not used: it is of another run")),
+        "{logs:?}"
+    );
+    for d in [whole, out, other] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
