@@ -296,11 +296,9 @@ fn a_stopped_iql_run_resumes_to_the_same_bytes() {
     let without_times = |dir: &std::path::Path| {
         let mut v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join(SIDECAR)).unwrap()).unwrap();
-        for k in ["wall_s"] {
-            v[k] = serde_json::Value::Null;
-            v["bc"][k] = serde_json::Value::Null;
-            v["iql"][k] = serde_json::Value::Null;
-        }
+        v["wall_s"] = serde_json::Value::Null;
+        v["bc"]["wall_s"] = serde_json::Value::Null;
+        v["iql"]["wall_s"] = serde_json::Value::Null;
         v
     };
     let whole = tmp("resume-whole");
