@@ -1,8 +1,10 @@
 //! The `Backend` trait: the contract every physics engine implements, and the place a third
 //! engine would plug in.
 //!
-//! A backend simulates exactly the scene of [`crate::scene`] for a [`Condition`]: the robot of a
-//! [`RobotDescription`](crate::robot::description::RobotDescription) welded at [`crate::scene::robot_base`], the table, the floor and the box.
+//! A backend simulates exactly the scene of [`crate::scene`] with the box of a
+//! [`Scene`](crate::scene::Scene) (the protocol fills one from a condition): the robot of a
+//! [`RobotDescription`](crate::robot::description::RobotDescription) welded at
+//! [`crate::scene::robot_base`], the table, the floor and the box.
 //! It advances one 0.002 s substep at a time and reports state and contacts. Everything above it
 //! (robot model, controller, gripper interface, tactile definition, renderer, outcomes) is
 //! engine-independent, so two backends differ only where their physics differs.
