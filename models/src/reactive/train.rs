@@ -114,6 +114,29 @@ fn window_means(rows: &[[f64; 5]]) -> Value {
     })
 }
 
+/// The BC of `bc_dir` if it is a finished BC of the run described by `common` (same data,
+/// configuration, seed, threads): its actor, parameters and log.
+fn finished_bc(
+    bc_dir: &Path,
+    bc_name: &str,
+    common: &Value,
+    seed: u64,
+    modality: Modality,
+    stats: &super::Stats,
+) -> Option<(crate::nets::ReactiveActor, ParamStore, Value)> {
+    let mut side = crate::sidecar::read_sidecar(&bc_dir.join(SIDECAR)).ok()?;
+    let obj = side.as_object_mut()?;
+    let bc_json = obj.remove("bc")?;
+    let (method, algo) = (obj.remove("method")?, obj.remove("algo")?);
+    obj.remove("wall_s");
+    if method != json!(bc_name) || algo != json!("bc") || side != *common {
+        return None;
+    }
+    let (actor, mut ps) = new_actor(seed, modality, stats).ok()?;
+    ps.load(bc_dir.join("actor.safetensors")).ok()?;
+    Some((actor, ps, bc_json))
+}
+
 /// Trains BC then IQL for `modality` and `seed` on `data` with `threads` worker threads
 /// (0: all cores) and writes `out/bc-<m>-s<seed>/` and `out/iql-<m>-s<seed>/` (layout in the
 /// [module docs](super)). Parameters are bit-identical for the same data, configuration,
@@ -173,58 +196,84 @@ fn run(
     });
 
     // ---- BC ----
+    // A finished BC of this same run (a run stopped in IQL) is what this run would train.
     let train: &[Transition] = &data.train;
-    let (actor, aps) = new_actor(seed, modality, stats)?;
-    let mut bc = BcLearner::new(actor, aps, cfg, par);
-    let mut rng = Rng::for_purpose(seed, "reactive/bc-batches");
-    let (mut best, mut best_step, mut best_ps) = (f64::INFINITY, 0, bc.ps.clone());
-    let mut curve = Vec::new();
-    let mut nll_sum = 0.0f64;
-    let mut nll_n = 0usize;
-    for step in 1..=cfg.bc_updates {
-        let idx = sample(&mut rng, train.len(), cfg.batch);
-        let at: Vec<(usize, usize)> = idx
-            .iter()
-            .map(|&i| (train[i].episode, train[i].t))
-            .collect();
-        let obs = data.obs(&at)?;
-        nll_sum += bc.step(&obs, &ReactiveData::actions(train, &idx)?)? as f64;
-        nll_n += 1;
-        let mut log = None;
-        if step % cfg.bc_val_every == 0 || step == cfg.bc_updates {
-            let mse = val_mse(&bc, data)?;
-            let nll = nll_sum / nll_n as f64;
-            (nll_sum, nll_n) = (0.0, 0);
-            curve.push(json!({"step": step, "train_nll": nll, "val_mse": mse}));
-            if mse < best {
-                (best, best_step, best_ps) = (mse, step, bc.ps.clone());
-            }
-            log = Some(format!(
-                "bc {step}: train nll {nll:.4}, val mse {mse:.5} (best {best:.5} at {best_step})"
-            ));
-        }
-        progress(&Progress {
-            phase: "bc",
-            step,
-            total: cfg.bc_updates,
-            log,
-        });
-    }
-    let bc_wall = t0.elapsed().as_secs_f64();
-    let bc_json = json!({
-        "updates": cfg.bc_updates, "best_step": best_step, "best_val_mse": best,
-        "curve": curve, "wall_s": bc_wall,
-    });
     let bc_name = method_dir_name("bc", modality, seed);
     let bc_dir = out.join(&bc_name);
-    start_dir(&bc_dir)?;
-    save(&best_ps, &bc_dir, "actor.safetensors", &bc_name, "actor")?;
-    let mut side = common.clone();
-    side["method"] = json!(bc_name);
-    side["algo"] = json!("bc");
-    side["bc"] = bc_json.clone();
-    side["wall_s"] = json!(bc_wall);
-    finish_dir(&bc_dir, &side)?;
+    let (bc_actor, best_ps, bc_json) = match finished_bc(
+        &bc_dir, &bc_name, &common, seed, modality, stats,
+    ) {
+        Some(done) => {
+            progress(&Progress {
+                phase: "bc",
+                step: cfg.bc_updates,
+                total: cfg.bc_updates,
+                log: Some(format!(
+                    "bc: reused {}, a finished BC of this run",
+                    bc_dir.display()
+                )),
+            });
+            done
+        }
+        None => {
+            let (actor, aps) = new_actor(seed, modality, stats)?;
+            let mut bc = BcLearner::new(actor, aps, cfg, par);
+            let mut rng = Rng::for_purpose(seed, "reactive/bc-batches");
+            let (mut best, mut best_step, mut best_ps) = (f64::INFINITY, 0, bc.ps.clone());
+            let mut curve = Vec::new();
+            let mut nll_sum = 0.0f64;
+            let mut nll_n = 0usize;
+            for step in 1..=cfg.bc_updates {
+                let idx = sample(&mut rng, train.len(), cfg.batch);
+                let at: Vec<(usize, usize)> = idx
+                    .iter()
+                    .map(|&i| (train[i].episode, train[i].t))
+                    .collect();
+                let obs = data.obs(&at)?;
+                nll_sum += bc.step(&obs, &ReactiveData::actions(train, &idx)?)? as f64;
+                nll_n += 1;
+                let mut log = None;
+                if step % cfg.bc_val_every == 0 || step == cfg.bc_updates {
+                    let mse = val_mse(&bc, data)?;
+                    let nll = nll_sum / nll_n as f64;
+                    (nll_sum, nll_n) = (0.0, 0);
+                    curve.push(json!({"step": step, "train_nll": nll, "val_mse": mse}));
+                    if mse < best {
+                        (best, best_step, best_ps) = (mse, step, bc.ps.clone());
+                    }
+                    log = Some(format!(
+                    "bc {step}: train nll {nll:.4}, val mse {mse:.5} (best {best:.5} at {best_step})"
+                ));
+                }
+                progress(&Progress {
+                    phase: "bc",
+                    step,
+                    total: cfg.bc_updates,
+                    log,
+                });
+            }
+            let bc_wall = t0.elapsed().as_secs_f64();
+            let bc_json = json!({
+                "updates": cfg.bc_updates, "best_step": best_step, "best_val_mse": best,
+                "curve": curve, "wall_s": bc_wall,
+            });
+            start_dir(&bc_dir)?;
+            save(&best_ps, &bc_dir, "actor.safetensors", &bc_name, "actor")?;
+            let mut side = common.clone();
+            side["method"] = json!(bc_name);
+            side["algo"] = json!("bc");
+            side["bc"] = bc_json.clone();
+            side["wall_s"] = json!(bc_wall);
+            finish_dir(&bc_dir, &side)?;
+            (bc.actor.clone(), best_ps, bc_json)
+        }
+    };
+    let num = |k: &str| bc_json[k].as_f64().unwrap_or(f64::NAN);
+    let (best_step, best, bc_wall) = (
+        num("best_step") as usize,
+        num("best_val_mse"),
+        num("wall_s"),
+    );
 
     // ---- IQL ----
     let t1 = Instant::now();
@@ -236,8 +285,7 @@ fn run(
         "bc_actor_sha256": vtlift_files::sha256_hex(&best_ps.to_safetensors(&BTreeMap::new())),
     });
     let ck_every = super::resume::every(cfg.iql_updates);
-    let actor = (bc.actor.clone(), best_ps);
-    drop(bc);
+    let actor = (bc_actor, best_ps);
     let mut iql = IqlLearner::new(
         actor,
         new_critic(seed, modality, stats)?,
