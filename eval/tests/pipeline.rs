@@ -66,3 +66,38 @@ fn a_stage_only_run_does_its_units_and_reports_through_the_callers_handle() {
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn a_full_run_logs_its_sitting_before_its_first_stage() {
+    let out = std::env::temp_dir().join(format!("vtlift-sitting-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    // `data` is a file: the collect stage fails at once, after the sitting is logged.
+    std::fs::write(out.join("data"), "not a folder").unwrap();
+    let lines = Arc::new(Mutex::new(Vec::new()));
+    let opts = RunOptions {
+        only: None,
+        ..options(&out, &lines)
+    };
+    let e = pipeline::run(&pipeline::plan(RunPreset::Smoke), &opts).unwrap_err();
+    assert!(
+        matches!(e, PipelineError::Stage { ref stage, .. } if stage == "collect"),
+        "{e:?}"
+    );
+    let log: pipeline::StagesFile =
+        serde_json::from_str(&std::fs::read_to_string(out.join("stages.json")).unwrap()).unwrap();
+    assert_eq!(log.sittings.len(), 1);
+    let s = &log.sittings[0];
+    assert!(
+        s.program.starts_with("vtlift ") && s.finished.is_empty(),
+        "{:?}",
+        s.program
+    );
+    assert!(
+        s.started_utc.len() == 20 && s.started_utc.ends_with('Z'),
+        "{}",
+        s.started_utc
+    );
+    assert_eq!(s.threads, 2);
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -355,7 +355,9 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
         started: t_all,
     };
     if opts.only.is_none() {
+        // Logged at once: a sitting stopped before its first stage ends still counts.
         ctx.stages.sittings.push(log::Sitting::now(opts.threads));
+        ctx.save()?;
     }
     let engine = &opts.engine;
     let lp = plan.learner_preset;
