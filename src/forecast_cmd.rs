@@ -32,11 +32,7 @@ pub struct ForecastArgs {
 
 pub fn run(a: ForecastArgs) -> anyhow::Result<()> {
     let mut cfg = ForecastConfig::of(a.preset);
-    cfg.threads = if a.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        a.threads
-    };
+    cfg.threads = vtlift_models::threads(a.threads);
     let test_dir = a.test_data.clone().unwrap_or_else(|| a.data.join("test"));
     let t0 = std::time::Instant::now();
     let report = run_forecast(

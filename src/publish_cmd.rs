@@ -72,9 +72,8 @@ pub fn publish(a: PublishArgs) -> Result<()> {
     if let Some(n) = a.notes.as_ref().filter(|n| !n.is_file()) {
         bail!("--notes {}: no such file", n.display());
     }
-    let plan = pipeline::plan_of(&a.run_dir)?;
-    let stages: StagesFile =
-        serde_json::from_str(&std::fs::read_to_string(a.run_dir.join("stages.json"))?)?;
+    let stages = pipeline::read_stages(&a.run_dir)?;
+    let plan = pipeline::plan_of_log(&a.run_dir, &stages)?;
     if let Some(s) = stages.stages.iter().find(|s| !s.complete) {
         bail!(
             "{}: stage `{}` is not complete; finish the run first (`vtlift reproduce --preset {} --out {}`)",

@@ -123,16 +123,20 @@ pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce(usize) -> T + Send) -> Re
     Ok(pool.install(|| f(n)))
 }
 
-/// The rayon pool of `threads` workers (0: one per core) that every parallel stage runs in:
-/// the one place the project builds a pool, so a thread count means the same everywhere.
-pub fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
-    let threads = if threads == 0 {
+/// A worker-thread count as every `--threads` means it: `0` is one per core.
+pub fn threads(threads: usize) -> usize {
+    if threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
         threads
-    };
+    }
+}
+
+/// The rayon pool of `threads` workers (0: one per core) that every parallel stage runs in:
+/// the one place the project builds a pool, so a thread count means the same everywhere.
+pub fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
     rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
+        .num_threads(self::threads(threads))
         .build()
         .map_err(|e| format!("thread pool: {e}"))
 }

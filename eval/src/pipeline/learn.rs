@@ -79,14 +79,6 @@ pub struct WmRun {
     pub threads: usize,
 }
 
-fn threads_or_all(threads: usize) -> usize {
-    if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        threads
-    }
-}
-
 /// The loss terms in one line (`F … p … h …`).
 pub fn fmt_terms(t: &LossTerms) -> String {
     format!(
@@ -99,7 +91,7 @@ pub fn fmt_terms(t: &LossTerms) -> String {
 pub fn world_model(job: &WmJob, progress: &Progress) -> Result<WmRun, LearnError> {
     vtlift_files::check_output_dir(&job.out)?;
     let config = WmConfig::of(job.preset);
-    let threads = threads_or_all(job.threads);
+    let threads = vtlift_models::threads(job.threads);
     let t0 = Instant::now();
     let ds = Dataset::load_dir(
         &job.data,

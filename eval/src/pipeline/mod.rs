@@ -324,12 +324,8 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
     let out = &opts.out;
     std::fs::create_dir_all(out)
         .map_err(|e| PipelineError::Setup(format!("creating {}: {e}", out.display())))?;
-    let stages_path = out.join("stages.json");
-    let stages: StagesFile = if stages_path.exists() {
-        let bad =
-            |e: String| PipelineError::Setup(format!("reading {}: {e}", stages_path.display()));
-        let text = std::fs::read_to_string(&stages_path).map_err(|e| bad(e.to_string()))?;
-        serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?
+    let stages: StagesFile = if out.join("stages.json").exists() {
+        read_stages(out)?
     } else {
         StagesFile {
             preset: plan.preset.name().into(),
@@ -484,11 +480,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
         },
         |c| {
             let mut cfg = crate::forecast::ForecastConfig::of(lp);
-            cfg.threads = if c.threads == 0 {
-                std::thread::available_parallelism().map_or(1, |n| n.get())
-            } else {
-                c.threads
-            };
+            cfg.threads = vtlift_models::threads(c.threads);
             let t0 = Instant::now();
             let report = crate::forecast::run_forecast(
                 &c.models(),
@@ -543,12 +535,24 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
 
 /// The plan of an existing run folder: the preset its `stages.json` names.
 pub fn plan_of(run_dir: &Path) -> Result<Plan, PipelineError> {
+    plan_of_log(run_dir, &read_stages(run_dir)?)
+}
+
+/// The plan of the preset a stage log names.
+pub fn plan_of_log(run_dir: &Path, stages: &StagesFile) -> Result<Plan, PipelineError> {
+    let preset = stages
+        .preset
+        .parse()
+        .map_err(|e| PipelineError::Setup(format!("{}/stages.json: {e}", run_dir.display())))?;
+    Ok(plan(preset))
+}
+
+/// The stage log (`stages.json`) of a run folder.
+pub fn read_stages(run_dir: &Path) -> Result<StagesFile, PipelineError> {
     let path = run_dir.join("stages.json");
     let bad = |e: String| PipelineError::Setup(format!("reading {}: {e}", path.display()));
     let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
-    let stages: StagesFile = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
-    let preset = stages.preset.parse().map_err(bad)?;
-    Ok(plan(preset))
+    serde_json::from_str(&text).map_err(|e| bad(e.to_string()))
 }
 
 /// Tables 1 and 3 and the seed table (md, csv, tex) of the run folder `run_dir`, written into

@@ -73,6 +73,14 @@ pub fn group_outcomes(records: &[EpisodeRecord]) -> BTreeMap<String, GroupOutcom
         .collect()
 }
 
+/// Where a group's row stands in the study's Table 1 (groups it lacks go last).
+fn study_order(group: &str) -> usize {
+    STUDY_TABLE1
+        .iter()
+        .position(|r| r.group == group)
+        .unwrap_or(usize::MAX)
+}
+
 fn study_row(group: &str) -> Option<&'static StudyRow> {
     STUDY_TABLE1.iter().find(|r| r.group == group)
 }

@@ -3,7 +3,7 @@ use std::collections::BTreeMap;
 use vtlift_sim::condition::Domain;
 use vtlift_sim::episode::EpisodeRecord;
 
-use super::{label, STUDY_TABLE1};
+use super::{label, study_order};
 use crate::report::table::Table;
 
 /// Training-seed variation: per group with several policies, each policy's ID and pooled
@@ -34,12 +34,7 @@ pub fn seed_table(records: &[EpisodeRecord]) -> Table {
     let pct = |s: usize, n: usize| (n > 0).then(|| 100.0 * s as f64 / n as f64);
     let cell = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.1}"));
     let mut order: Vec<&String> = acc.keys().filter(|g| acc[*g].len() > 1).collect();
-    order.sort_by_key(|g| {
-        STUDY_TABLE1
-            .iter()
-            .position(|r| r.group == g.as_str())
-            .unwrap_or(usize::MAX)
-    });
+    order.sort_by_key(|g| study_order(g));
     for g in order {
         let ids: Vec<f64> = acc[g].values().filter_map(|e| pct(e[0], e[1])).collect();
         let span = match (

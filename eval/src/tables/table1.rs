@@ -2,7 +2,7 @@
 use std::collections::BTreeMap;
 use vtlift_sim::condition::Domain;
 
-use super::{domain_mean, label, study_row, GroupOutcomes, STUDY_TABLE1};
+use super::{domain_mean, label, study_order, study_row, GroupOutcomes};
 use crate::report::format::fmt_jlv;
 use crate::report::table::Table;
 
@@ -28,12 +28,7 @@ pub fn table1(groups: &BTreeMap<String, GroupOutcomes>, backend: &str) -> Table 
     );
     t.label = "tab:control".into();
     let mut order: Vec<&String> = groups.keys().collect();
-    order.sort_by_key(|g| {
-        STUDY_TABLE1
-            .iter()
-            .position(|r| r.group == g.as_str())
-            .unwrap_or(usize::MAX)
-    });
+    order.sort_by_key(|g| study_order(g));
     for g in order {
         let o = &groups[g];
         let mut row = vec![label(g), "vtlift".to_string(), o.n_policies.to_string()];
