@@ -21,6 +21,7 @@
 use std::time::Instant;
 
 use serde_json::{json, Value};
+use vtlift_learning::kernels::peak;
 use vtlift_learning::optim::ema_update;
 use vtlift_learning::{
     clip_grad_norm, Adam, AdamConfig, Graph, ImageBatch, Par, ParamStore, Tensor,
@@ -585,6 +586,9 @@ fn run(steps: usize, threads: usize) -> BenchResult<Value> {
     let only = std::env::var("VTLIFT_BENCH_ONLY").unwrap_or_else(|_| "wm,enc,iql".into());
     let want = |k: &str| only.split(',').any(|p| p.trim() == k);
     let skipped = || json!({"skipped": true});
+    // Measured before and after the timings (the better of the two): a shared machine's
+    // speed drifts within a sitting.
+    let peak_before = peak::measure(5);
     let wm_rep = if want("wm") {
         let wm_batch = WmBatch::new(WM_BATCH, &mut rng)?;
         let mut wm = WmTrainer::new(par);
@@ -617,7 +621,25 @@ fn run(steps: usize, threads: usize) -> BenchResult<Value> {
         skipped()
     };
     let val = |r: &Value, k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+    let peak = match (peak_before, peak::measure(5)) {
+        (Some(a), Some(b)) => Some(if a.gflops >= b.gflops { a } else { b }),
+        (a, b) => a.or(b),
+    };
+    let (mut wm_rep, mut iql_rep) = (wm_rep, iql_rep);
+    if let Some(p) = peak {
+        for r in [&mut wm_rep, &mut iql_rep] {
+            if let Some(g) = r["gflops_per_s_median"].as_f64() {
+                r["share_of_fma_peak"] = json!(g / p.gflops);
+            }
+        }
+    }
+    let fma_peak = match peak {
+        Some(p) => json!({"gflops": p.gflops, "level": p.level.name(), "threads": p.threads,
+            "how": "independent register FMAs on every worker thread, best of 5 before and 5 after the timings"}),
+        None => json!({"skipped": "this CPU has no AVX2/AVX-512 FMA level"}),
+    };
     Ok(json!({
+        "fma_peak": fma_peak,
         "wm_train_steps_per_s": val(&wm_rep, "per_s_median"),
         "encoder_images_per_s": val(&enc_rep, "per_s_median"),
         "iql_updates_per_s": val(&iql_rep, "per_s_median"),

@@ -4,5 +4,6 @@
 pub mod conv;
 pub mod gemm;
 pub mod math;
+pub mod peak;
 pub mod rows;
 pub mod simd;
