@@ -65,7 +65,25 @@ enum BenchWhat {
         /// sitting: adds `vs_torch`, this run's median rates over PyTorch's.
         #[arg(long, value_name = "FILE")]
         torch: Option<std::path::PathBuf>,
+        /// Time only these parts (comma-separated; the others report `skipped`).
+        #[arg(long, value_delimiter = ',', default_value = "wm,enc,iql")]
+        only: Vec<Part>,
+        /// Do not wait for a quiet machine before each repeat (profiling on a busy machine:
+        /// the figures then include other processes' load).
+        #[arg(long)]
+        no_wait: bool,
     },
+}
+
+/// A part of `bench learning`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Part {
+    /// World-model training step.
+    Wm,
+    /// Encoder forward passes.
+    Enc,
+    /// IQL update.
+    Iql,
 }
 
 /// The three rates compared with the torch script: (name, path in vtlift's report, path in
@@ -331,11 +349,25 @@ pub fn run(args: BenchArgs) -> Result<()> {
             steps,
             threads,
             torch,
+            only,
+            no_wait,
         } => {
             // A bad reference file fails before minutes of timing.
             let reference = torch.as_deref().map(read_torch).transpose()?;
-            let mut report =
-                vtlift_models::bench::learning_bench(steps, threads).map_err(anyhow::Error::msg)?;
+            use vtlift_models::bench::{learning_bench, BenchOptions, BenchPart};
+            let opts = BenchOptions {
+                parts: only
+                    .iter()
+                    .map(|p| match p {
+                        Part::Wm => BenchPart::Wm,
+                        Part::Enc => BenchPart::Enc,
+                        Part::Iql => BenchPart::Iql,
+                    })
+                    .collect(),
+                wait_for_quiet: !no_wait,
+                ..BenchOptions::all(steps, threads)
+            };
+            let mut report = learning_bench(&opts).map_err(anyhow::Error::msg)?;
             if let (Some(p), Some(t)) = (&torch, &reference) {
                 report["vs_torch"] = vs_torch(&report, t, p);
             }

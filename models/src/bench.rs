@@ -467,9 +467,6 @@ fn foreign_share(a: (f64, f64), b: (f64, f64), wall: f64, ncpu: f64) -> f64 {
 /// Waits (up to two minutes) until other processes use at most `MAX_FOREIGN` of the CPUs
 /// over half a second, like the torch script's `wait_for_quiet`.
 fn wait_for_quiet(ncpu: f64) {
-    if std::env::var_os("VTLIFT_BENCH_NO_WAIT").is_some() {
-        return;
-    }
     let deadline = Instant::now() + std::time::Duration::from_secs(120);
     loop {
         let (Some(a), t) = (cpu_snapshot(), Instant::now()) else {
@@ -490,6 +487,7 @@ fn wait_for_quiet(ncpu: f64) {
 /// best, median, log).
 fn time_it(
     steps: usize,
+    wait: bool,
     mut f: impl FnMut() -> BenchResult<()>,
 ) -> BenchResult<(f64, f64, Vec<Value>)> {
     for _ in 0..WARMUP {
@@ -500,7 +498,9 @@ fn time_it(
     let mut clean = Vec::new();
     let mut all = Vec::new();
     while clean.len() < REPEATS && all.len() < 3 * REPEATS {
-        wait_for_quiet(ncpu);
+        if wait {
+            wait_for_quiet(ncpu);
+        }
         f()?;
         let a = cpu_snapshot();
         let t = Instant::now();
@@ -574,37 +574,35 @@ fn profile_of(steps: usize, mut f: impl FnMut() -> BenchResult<()>) -> BenchResu
     Ok(Value::Object(out))
 }
 
-fn run(steps: usize, threads: usize) -> BenchResult<Value> {
+fn run(o: &BenchOptions, threads: usize) -> BenchResult<Value> {
+    let (steps, wait) = (o.steps, o.wait_for_quiet);
     let par = if threads > 1 {
         Par::rayon(threads)
     } else {
         Par::Seq
     };
     let mut rng = Rng::for_purpose(0, "bench/data");
-    // Profiling aids: VTLIFT_BENCH_ONLY=wm,enc,iql runs a subset (skipped parts report NaN);
-    // VTLIFT_BENCH_NO_WAIT=1 skips waiting for a quiet machine.
-    let only = std::env::var("VTLIFT_BENCH_ONLY").unwrap_or_else(|_| "wm,enc,iql".into());
-    let want = |k: &str| only.split(',').any(|p| p.trim() == k);
+    let want = |p: BenchPart| o.parts.contains(&p);
     let skipped = || json!({"skipped": true});
     // Measured before and after the timings (the better of the two): a shared machine's
     // speed drifts within a sitting.
     let peak_before = peak::measure(5);
-    let wm_rep = if want("wm") {
+    let wm_rep = if want(BenchPart::Wm) {
         let wm_batch = WmBatch::new(WM_BATCH, &mut rng)?;
         let mut wm = WmTrainer::new(par);
-        let (best, med, log) = time_it(steps, || wm.step(&wm_batch).map(|_| ()))?;
+        let (best, med, log) = time_it(steps, wait, || wm.step(&wm_batch).map(|_| ()))?;
         let mut r = report(wm_flops(WM_BATCH), best, med, log, 1);
         r["profile"] = profile_of(steps, || wm.step(&wm_batch).map(|_| ()))?;
         r
     } else {
         skipped()
     };
-    let (enc_rep, rx_rep) = if want("enc") {
-        encoder_reports(steps, par, &mut rng)?
+    let (enc_rep, rx_rep) = if want(BenchPart::Enc) {
+        encoder_reports(steps, wait, par, &mut rng)?
     } else {
         (skipped(), skipped())
     };
-    let iql_rep = if want("iql") {
+    let iql_rep = if want(BenchPart::Iql) {
         let iql_batch = IqlBatch {
             obs: Obs::new(IQL_BATCH, &mut rng)?,
             next_obs: Obs::new(IQL_BATCH, &mut rng)?,
@@ -613,7 +611,8 @@ fn run(steps: usize, threads: usize) -> BenchResult<Value> {
             bootstrap: Tensor::ones(&[IQL_BATCH]),
         };
         let mut iql = IqlTrainer::new(par);
-        let (best, med, log) = time_it(steps.div_ceil(2), || iql.step(&iql_batch).map(|_| ()))?;
+        let (best, med, log) =
+            time_it(steps.div_ceil(2), wait, || iql.step(&iql_batch).map(|_| ()))?;
         let mut r = report(iql_flops(IQL_BATCH), best, med, log, 1);
         r["profile"] = profile_of(steps.div_ceil(2), || iql.step(&iql_batch).map(|_| ()))?;
         r
@@ -656,10 +655,15 @@ fn run(steps: usize, threads: usize) -> BenchResult<Value> {
 }
 
 /// Encoder forward timings (world-model encoder, reactive encoder), no grad, batch 256.
-fn encoder_reports(steps: usize, par: Par, rng: &mut Rng) -> BenchResult<(Value, Value)> {
+fn encoder_reports(
+    steps: usize,
+    wait: bool,
+    par: Par,
+    rng: &mut Rng,
+) -> BenchResult<(Value, Value)> {
     let enc_obs = Obs::new(ENC_BATCH, rng)?;
     let (wm_model, wm_ps) = WorldModel::new(0, false);
-    let (best, med, log) = time_it(steps, || {
+    let (best, med, log) = time_it(steps, wait, || {
         let g = Graph::no_grad(par);
         wm_model
             .encode(
@@ -675,7 +679,7 @@ fn encoder_reports(steps: usize, par: Par, rng: &mut Rng) -> BenchResult<(Value,
     })?;
     let enc_rep = report(encoder_flops(ENC_BATCH, false), best, med, log, ENC_BATCH);
     let (rx, rx_ps) = ReactiveEncoder::new(0, false);
-    let (best, med, log) = time_it(steps, || {
+    let (best, med, log) = time_it(steps, wait, || {
         let g = Graph::no_grad(par);
         rx.forward(&g, &rx_ps, &enc_obs.rgb, &enc_obs.tactile, &enc_obs.proprio)
             .map(|_| ())
@@ -685,12 +689,48 @@ fn encoder_reports(steps: usize, par: Par, rng: &mut Rng) -> BenchResult<(Value,
     Ok((enc_rep, rx_rep))
 }
 
-/// Runs the learning benchmark and returns its JSON report. `steps` timed calls per repeat
-/// (half as many for the IQL update), `threads` worker threads (0: all cores).
-pub fn learning_bench(steps: usize, threads: usize) -> Result<serde_json::Value, String> {
+/// A part of the learning benchmark.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum BenchPart {
+    /// The world-model training step.
+    Wm,
+    /// The encoders' forward pass.
+    Enc,
+    /// The IQL update.
+    Iql,
+}
+
+/// What [`learning_bench`] times, and how.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// Timed calls per repeat (half as many for the IQL update).
+    pub steps: usize,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// The parts to time; the others report `{"skipped": true}`.
+    pub parts: Vec<BenchPart>,
+    /// Before each repeat, wait (up to two minutes) until other processes leave the CPUs
+    /// nearly idle, as the torch script does; off for profiling on a busy machine.
+    pub wait_for_quiet: bool,
+}
+
+impl BenchOptions {
+    /// Every part, `steps` calls per repeat, waiting for a quiet machine.
+    pub fn all(steps: usize, threads: usize) -> Self {
+        Self {
+            steps,
+            threads,
+            parts: vec![BenchPart::Wm, BenchPart::Enc, BenchPart::Iql],
+            wait_for_quiet: true,
+        }
+    }
+}
+
+/// Runs the learning benchmark and returns its JSON report.
+pub fn learning_bench(o: &BenchOptions) -> Result<serde_json::Value, String> {
     // A bad VTLIFT_SIMD is an error here rather than a panic inside the first kernel.
     vtlift_learning::kernels::simd::from_env(std::env::var("VTLIFT_SIMD").ok().as_deref())?;
-    crate::in_pool(threads, |threads| run(steps, threads))?
+    crate::in_pool(o.threads, |threads| run(o, threads))?
 }
 
 #[cfg(test)]
