@@ -34,7 +34,7 @@ pub struct BranchesArgs {
 
 pub fn run(a: BranchesArgs) -> Result<()> {
     vtlift_files::check_output_dir(&a.out)?;
-    let conditions = vtlift_eval::conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
+    let conditions = vtlift_eval::conditions::resolve(&a.conditions)?;
     let prefixes = a
         .prefixes
         .split(',')

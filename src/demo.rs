@@ -100,9 +100,8 @@ pub fn run(args: DemoArgs) -> Result<()> {
     } else {
         let mut runs = Vec::new();
         for (m, label) in methods.iter().zip(&labels) {
-            let mut p = m.policy().map_err(anyhow::Error::msg)?;
-            let ep =
-                run_for_page(&mut env, p.as_mut(), &c, &m.group).map_err(anyhow::Error::msg)?;
+            let mut p = m.policy()?;
+            let ep = run_for_page(&mut env, p.as_mut(), &c, &m.group)?;
             runs.push((label.clone(), ep));
         }
         let title = format!(
@@ -112,8 +111,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
             kind.name()
         );
         episodes_page(&title, &runs)
-    }
-    .map_err(anyhow::Error::msg)?;
+    }?;
     let path = args.out.join("index.html");
     vtlift_files::write_atomic(&path, html.as_bytes())?;
     println!("Open {} in a browser (offline, one file).", path.display());

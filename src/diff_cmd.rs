@@ -53,7 +53,7 @@ pub fn run(a: DiffArgs) -> Result<()> {
     };
     vtlift_files::check_output_dir(&a.out)?;
     let ms = vtlift_eval::methods::resolve(&a.methods)?;
-    let conds = vtlift_eval::conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
+    let conds = vtlift_eval::conditions::resolve(&a.conditions)?;
     let explore = match &a.html {
         Some(p) => {
             vtlift_files::check_output_file(p)?;
@@ -79,8 +79,7 @@ pub fn run(a: DiffArgs) -> Result<()> {
     );
     if let (Some(path), Some(c)) = (&a.html, &explore) {
         let title = format!("vtlift diff: rapier vs MuJoCo on {}", c.episode_id);
-        let html = vtlift_eval::explorer::engines_page(&title, &ms, c, &rapier)
-            .map_err(anyhow::Error::msg)?;
+        let html = vtlift_eval::explorer::engines_page(&title, &ms, c, &rapier)?;
         vtlift_files::write_atomic(path, html.as_bytes())?;
         eprintln!("wrote {}", path.display());
     }
@@ -125,7 +124,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     let rows = vtlift_eval::calibrate::Grid::expand(&text, &a.grid.display().to_string())
         .map_err(anyhow::Error::msg)?;
     let ms = vtlift_eval::methods::resolve(&a.methods)?;
-    let conds = vtlift_eval::conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
+    let conds = vtlift_eval::conditions::resolve(&a.conditions)?;
     vtlift_files::check_output_dir(&a.out)?;
     let command = format!(
         "vtlift calibrate --conditions {} --methods {} --grid {} --out {}",

@@ -44,7 +44,7 @@ pub struct EvalArgs {
 
 pub fn eval(a: EvalArgs) -> Result<()> {
     let engine = a.engine.engine()?;
-    let conds = conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
+    let conds = conditions::resolve(&a.conditions)?;
     let ms = methods::resolve_with(&a.methods, a.models.as_deref())?;
     vtlift_files::check_output_dir(&a.out)?;
     let cfg = runner::RunConfig {
@@ -125,15 +125,14 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
         .pop()
         .context("no method given")?;
     let mut env = LiftEnv::new(a.engine.engine()?, false)?;
-    let mut p = m.policy().map_err(anyhow::Error::msg)?;
+    let mut p = m.policy()?;
     for f in a.record.iter().chain(&a.html) {
         vtlift_files::check_output_file(f)?;
     }
     let want_traj = a.record.is_some() || a.frames.is_some() || a.html.is_some();
     // A page gets the close-up and, for a learned policy, the reactive base beside it.
     let ep = if a.html.is_some() {
-        vtlift_eval::explorer::run_for_page(&mut env, p.as_mut(), &c, &m.group)
-            .map_err(anyhow::Error::msg)?
+        vtlift_eval::explorer::run_for_page(&mut env, p.as_mut(), &c, &m.group)?
     } else {
         run_episode(
             &mut env,
@@ -151,8 +150,7 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
         eprintln!("recorded {}", path.display());
     }
     if let (Some(dir), Some(t)) = (&a.frames, &ep.trajectory) {
-        let n =
-            vtlift_eval::frames::write_frames(dir, &t.observations).map_err(anyhow::Error::msg)?;
+        let n = vtlift_eval::frames::write_frames(dir, &t.observations)?;
         eprintln!("wrote {n} frames to {}", dir.display());
     }
     if let (Some(path), Some(t)) = (&a.html, &ep.trajectory) {
@@ -164,8 +162,7 @@ pub fn episode(a: EpisodeArgs) -> Result<()> {
                 record: &ep.record,
                 ghost: None,
             }],
-        )
-        .map_err(anyhow::Error::msg)?;
+        )?;
         write_atomic(path, page.as_bytes())?;
         eprintln!("wrote {}", path.display());
     }
@@ -218,8 +215,7 @@ pub fn collect_cmd(a: CollectArgs) -> Result<()> {
         &crate::progress::bars(a.quiet),
         a.replace,
         a.shard,
-    )
-    .map_err(anyhow::Error::msg)?;
+    )?;
     let lifted = recs.iter().filter(|r| r.outcome.strict_lift).count();
     eprintln!(
         "{} episodes in {} ({} strict lifts) in {:.1} s",

@@ -16,8 +16,7 @@ pub struct ReportArgs {
 }
 
 pub fn run(a: ReportArgs) -> Result<()> {
-    let path = vtlift_eval::explorer::write_run_report(&a.run_dir, a.engine.engine()?, a.episodes)
-        .map_err(anyhow::Error::msg)?;
+    let path = vtlift_eval::explorer::write_run_report(&a.run_dir, a.engine.engine()?, a.episodes)?;
     println!("Open {} in a browser (offline).", path.display());
     Ok(())
 }

@@ -98,7 +98,7 @@ pub fn run(a: StressArgs) -> Result<()> {
         .map(String::from)
         .collect();
     let methods = stress::run::resolve_methods(&names, a.models.as_deref())?;
-    let conds = vtlift_eval::conditions::resolve(&a.conditions).map_err(anyhow::Error::msg)?;
+    let conds = vtlift_eval::conditions::resolve(&a.conditions)?;
     let backend = a.engine.engine()?;
     let cfg = StressConfig {
         threads: a.threads,

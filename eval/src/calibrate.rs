@@ -126,7 +126,7 @@ fn run_all(
                     let env = env.as_mut().map_err(|e| e.clone())?;
                     let ep = run_episode(
                         env,
-                        m.policy()?.as_mut(),
+                        m.policy().map_err(|e| e.to_string())?.as_mut(),
                         c,
                         RunOptions {
                             trajectory: true,
@@ -217,7 +217,7 @@ pub fn calibrate(
         .collect();
     let bar = progress;
     bar.start("calibrate", "episodes", pairs.len() * (rows.len() + 1));
-    let pool = vtlift_models::pool(threads)?;
+    let pool = vtlift_models::pool(threads).map_err(|e| e.to_string())?;
     let mujoco = run_all(&Engine::from(BackendKind::Mujoco), &pairs, &pool, bar)?;
     let mut table = Vec::new();
     for (label, params) in rows {

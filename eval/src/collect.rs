@@ -57,12 +57,11 @@ pub fn collect(
     progress: &Progress,
     replace: bool,
     shard: Option<crate::runner::Shard>,
-) -> Result<Vec<EpisodeRecord>, String> {
-    vtlift_files::check_output_dir(out).map_err(|e| e.to_string())?;
+) -> Result<Vec<EpisodeRecord>, crate::Error> {
+    use crate::Error;
+    vtlift_files::check_output_dir(out)?;
     let backend: Engine = backend.into();
-    let physics = vtlift_sim::Sim::new(backend.clone())
-        .map_err(|e| e.to_string())?
-        .physics_sha256();
+    let physics = vtlift_sim::Sim::new(backend.clone())?.physics_sha256();
     // A recording is reused only when it is complete and was produced by what this run would
     // run now (same controller, condition, backend, physics and behaviour version).
     let mut stale = StaleSet::default();
@@ -98,7 +97,7 @@ pub fn collect(
         })
         .collect();
     if let (false, Some(e)) = (replace, stale.error(out)) {
-        return Err(e.to_string());
+        return Err(e.into());
     }
     let reused = mine.len() - todo.len();
     progress.line(&format!(
@@ -110,13 +109,17 @@ pub fn collect(
     }
     progress.start("collecting", "episodes", todo.len());
     let pool = vtlift_models::pool(threads)?;
-    let results: Vec<Result<(), String>> = pool.install(|| {
+    let results: Vec<Result<(), Error>> = pool.install(|| {
         todo.par_iter()
             .map_init(
                 || LiftEnv::new(backend.clone(), true).map_err(|e| e.to_string()),
                 |env, &i| {
-                    let env = env.as_mut().map_err(|e| e.clone())?;
                     let c = &conditions[i];
+                    let failed = |reason: String| Error::Episode {
+                        episode: c.episode_id.clone(),
+                        reason,
+                    };
+                    let env = env.as_mut().map_err(|e| failed(e.clone()))?;
                     let mut p = policy::fixed(controller(c)).expect("fixed controller");
                     let ep = run_episode(
                         env,
@@ -127,13 +130,12 @@ pub fn collect(
                             ..Default::default()
                         },
                     )
-                    .map_err(|e| format!("{}: {e}", c.episode_id))?;
+                    .map_err(|e| failed(e.to_string()))?;
                     let path = recording_path(out, c);
                     record::write_mcap(
                         ep.trajectory.as_ref().expect("trajectory requested"),
                         &path,
-                    )
-                    .map_err(|e| e.to_string())?;
+                    )?;
                     progress.inc();
                     Ok(())
                 },
@@ -147,8 +149,7 @@ pub fn collect(
     // The record list, from the recordings (cheap relative to simulation).
     let mut records = Vec::with_capacity(mine.len());
     for &i in &mine {
-        let t =
-            record::read_mcap(&recording_path(out, &conditions[i])).map_err(|e| e.to_string())?;
+        let t = record::read_mcap(&recording_path(out, &conditions[i]))?;
         records.push(record_of(&t));
     }
     if shard.is_some() {
@@ -157,10 +158,10 @@ pub fn collect(
     }
     let mut jsonl = String::new();
     for r in &records {
-        jsonl.push_str(&serde_json::to_string(r).map_err(|e| e.to_string())?);
+        jsonl.push_str(&serde_json::to_string(r).expect("a record serialises"));
         jsonl.push('\n');
     }
-    write_atomic(out.join("collection.jsonl"), jsonl.as_bytes()).map_err(|e| e.to_string())?;
+    write_atomic(out.join("collection.jsonl"), jsonl.as_bytes())?;
     Ok(records)
 }
 

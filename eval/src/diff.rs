@@ -183,7 +183,7 @@ pub fn run_diff(
         .collect();
     let bar = progress;
     bar.start("rapier vs MuJoCo", "pairs", jobs.len());
-    let pool = vtlift_models::pool(threads)?;
+    let pool = vtlift_models::pool(threads).map_err(|e| e.to_string())?;
     type Pair = (Episode, Episode);
     let results: Vec<Result<Pair, String>> = pool.install(|| {
         jobs.par_iter()
@@ -210,10 +210,20 @@ pub fn run_diff(
                         group: Some(m.group.clone()),
                         ..Default::default()
                     };
-                    let a = run_episode(er, m.policy()?.as_mut(), c, opts())
-                        .map_err(|e| format!("rapier {} {}: {e}", m.name, c.episode_id))?;
-                    let b = run_episode(em, m.policy()?.as_mut(), c, opts())
-                        .map_err(|e| format!("mujoco {} {}: {e}", m.name, c.episode_id))?;
+                    let a = run_episode(
+                        er,
+                        m.policy().map_err(|e| e.to_string())?.as_mut(),
+                        c,
+                        opts(),
+                    )
+                    .map_err(|e| format!("rapier {} {}: {e}", m.name, c.episode_id))?;
+                    let b = run_episode(
+                        em,
+                        m.policy().map_err(|e| e.to_string())?.as_mut(),
+                        c,
+                        opts(),
+                    )
+                    .map_err(|e| format!("mujoco {} {}: {e}", m.name, c.episode_id))?;
                     bar.inc();
                     Ok((a, b))
                 },

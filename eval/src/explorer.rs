@@ -11,6 +11,7 @@
 //! slider to step 100 moves the cursor and changes the frame, no script error) and writes
 //! its verdict into an element `id="selftest"`: `pass` or `fail: <what failed>`.
 use crate::frames::{png_bytes, png_rgb};
+use crate::Error;
 use serde_json::{json, Value};
 use vtlift_sim::episode::{EpisodeRecord, Trajectory};
 use vtlift_sim::protocol::{phase, FORCE_BUDGET_N, LIFT_HEIGHT_M};
@@ -55,7 +56,7 @@ fn r(v: f64, digits: i32) -> f64 {
     (v * k).round() / k
 }
 
-fn episode_json(e: &ExplorerEpisode<'_>) -> Result<Value, String> {
+fn episode_json(e: &ExplorerEpisode<'_>) -> Result<Value, Error> {
     let t = e.trajectory;
     let frames = t
         .observations
@@ -63,7 +64,12 @@ fn episode_json(e: &ExplorerEpisode<'_>) -> Result<Value, String> {
         .map(|o| {
             o.rgb
                 .as_deref()
-                .ok_or_else(|| format!("{}: observation {} has no camera image", e.label, o.i))
+                .ok_or_else(|| {
+                    Error::Page(format!(
+                        "{}: observation {} has no camera image",
+                        e.label, o.i
+                    ))
+                })
                 .and_then(png_bytes)
                 .map(|png| base64(&png))
         })
@@ -156,15 +162,20 @@ fn yes(b: bool) -> &'static str {
 }
 
 /// The page for `episodes` (at least one, all rendered with substeps), titled `title`.
-pub fn explorer_html(title: &str, episodes: &[ExplorerEpisode<'_>]) -> Result<String, String> {
+pub fn explorer_html(title: &str, episodes: &[ExplorerEpisode<'_>]) -> Result<String, Error> {
     if episodes.is_empty() {
-        return Err("the explorer needs at least one episode".into());
+        return Err(Error::Page(
+            "the explorer needs at least one episode".into(),
+        ));
     }
     if let Some(e) = episodes
         .iter()
         .find(|e| e.ghost.is_some_and(|g| g >= episodes.len()))
     {
-        return Err(format!("{}: its ghost episode is not on the page", e.label));
+        return Err(Error::Page(format!(
+            "{}: its ghost episode is not on the page",
+            e.label
+        )));
     }
     let data: Vec<Value> = episodes
         .iter()
@@ -182,7 +193,7 @@ pub fn explorer_html(title: &str, episodes: &[ExplorerEpisode<'_>]) -> Result<St
     });
     // `</` cannot appear inside the script element.
     let data = serde_json::to_string(&page)
-        .map_err(|e| e.to_string())?
+        .map_err(|e| Error::Page(e.to_string()))?
         .replace("</", "<\\/");
     Ok(TEMPLATE
         .replace("{{TITLE}}", &crate::report::html::escape(title))
@@ -203,7 +214,7 @@ pub fn run_for_page(
     policy: &mut dyn vtlift_sim::policy::Policy,
     condition: &vtlift_sim::condition::Condition,
     group: &str,
-) -> Result<vtlift_sim::episode::Episode, String> {
+) -> Result<vtlift_sim::episode::Episode, Error> {
     use vtlift_sim::policy;
     let learned = !policy::FIXED_METHODS.contains(&group) && !group.starts_with("model");
     let mut shadow = learned.then(|| policy::fixed("reactive").expect("a fixed controller"));
@@ -214,7 +225,9 @@ pub fn run_for_page(
         shadow: shadow.as_deref_mut().map(|p| p as &mut dyn policy::Policy),
         ..Default::default()
     };
-    vtlift_sim::episode::run_episode(env, policy, condition, opts).map_err(|e| e.to_string())
+    Ok(vtlift_sim::episode::run_episode(
+        env, policy, condition, opts,
+    )?)
 }
 
 /// Every method of `methods` on `condition` on both engines — rapier with `rapier`'s settings
@@ -225,7 +238,7 @@ pub fn engines_page(
     methods: &[crate::methods::Method],
     condition: &vtlift_sim::condition::Condition,
     rapier: &vtlift_sim::backend::rapier::RapierParams,
-) -> Result<String, String> {
+) -> Result<String, Error> {
     use vtlift_sim::backend::{BackendKind, Engine};
     let engines = [
         Engine {
@@ -236,7 +249,7 @@ pub fn engines_page(
     ];
     let mut envs = engines
         .iter()
-        .map(|e| vtlift_sim::env::LiftEnv::new(e.clone(), true).map_err(|e| e.to_string()))
+        .map(|e| vtlift_sim::env::LiftEnv::new(e.clone(), true))
         .collect::<Result<Vec<_>, _>>()?;
     let mut runs = Vec::new();
     for m in methods {
@@ -255,7 +268,7 @@ pub fn engines_page(
 pub fn episodes_page(
     title: &str,
     runs: &[(String, vtlift_sim::episode::Episode)],
-) -> Result<String, String> {
+) -> Result<String, Error> {
     page_of(title, runs, false)
 }
 
@@ -264,9 +277,9 @@ pub fn episodes_page(
 pub fn paired_page(
     title: &str,
     runs: &[(String, vtlift_sim::episode::Episode)],
-) -> Result<String, String> {
+) -> Result<String, Error> {
     if runs.len() % 2 == 1 {
-        return Err(format!("{} runs cannot be paired", runs.len()));
+        return Err(Error::Page(format!("{} runs cannot be paired", runs.len())));
     }
     page_of(title, runs, true)
 }
@@ -275,7 +288,7 @@ fn page_of(
     title: &str,
     runs: &[(String, vtlift_sim::episode::Episode)],
     paired: bool,
-) -> Result<String, String> {
+) -> Result<String, Error> {
     let eps = runs
         .iter()
         .enumerate()
@@ -284,12 +297,14 @@ fn page_of(
                 ghost: paired.then_some(k ^ 1),
                 label: label.clone(),
                 trajectory: e.trajectory.as_ref().ok_or_else(|| {
-                    format!("{label}: the episode was run without its trajectory")
+                    Error::Page(format!(
+                        "{label}: the episode was run without its trajectory"
+                    ))
                 })?,
                 record: &e.record,
             })
         })
-        .collect::<Result<Vec<_>, String>>()?;
+        .collect::<Result<Vec<_>, Error>>()?;
     explorer_html(title, &eps)
 }
 
@@ -303,17 +318,17 @@ pub fn write_run_report(
     run_dir: &std::path::Path,
     backend: impl Into<vtlift_sim::backend::Engine>,
     n: usize,
-) -> Result<std::path::PathBuf, String> {
+) -> Result<std::path::PathBuf, Error> {
     use std::collections::BTreeMap;
     let read = |p: std::path::PathBuf| std::fs::read_to_string(&p).ok();
     let (eval_dir, body) = match read(run_dir.join("summary.md")) {
         Some(s) => (run_dir.join("eval"), s),
         None => {
             let t1 = read(run_dir.join("table1.md")).ok_or_else(|| {
-                format!(
+                Error::Page(format!(
                     "{}: neither summary.md (a reproduce folder) nor table1.md (an eval folder)",
                     run_dir.display()
-                )
+                ))
             })?;
             let t3 = read(run_dir.join("contrasts.md")).unwrap_or_default();
             (
@@ -322,8 +337,7 @@ pub fn write_run_report(
             )
         }
     };
-    let records = crate::runner::read_episodes(&eval_dir.join("episodes.jsonl"))
-        .map_err(|e| e.to_string())?;
+    let records = crate::runner::read_episodes(&eval_dir.join("episodes.jsonl"))?;
     // One policy per group, in record order.
     let mut methods: Vec<String> = Vec::new();
     let mut groups: Vec<String> = Vec::new();
@@ -359,10 +373,9 @@ pub fn write_run_report(
     let resolved = crate::methods::resolve_with(
         &methods.join(","),
         models.is_dir().then_some(models.as_path()),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let out = run_dir.join("report");
-    vtlift_files::check_output_dir(out.join("episodes")).map_err(|e| e.to_string())?;
+    vtlift_files::check_output_dir(out.join("episodes"))?;
     let engine: vtlift_sim::backend::Engine = backend.into();
     let mut links = Vec::new();
     for (id, _, _) in order.iter().take(n) {
@@ -377,8 +390,7 @@ pub fn write_run_report(
         let runs = jobs
             .par_iter()
             .map(|(m, stored)| {
-                let mut env = vtlift_sim::env::LiftEnv::new(engine.clone(), true)
-                    .map_err(|e| e.to_string())?;
+                let mut env = vtlift_sim::env::LiftEnv::new(engine.clone(), true)?;
                 let mut p = m.policy()?;
                 let ep = run_for_page(&mut env, p.as_mut(), &c, &m.group)?;
                 let mut label = crate::tables::label(&m.group);
@@ -387,10 +399,10 @@ pub fn write_run_report(
                 }
                 Ok((label, ep))
             })
-            .collect::<Result<Vec<_>, String>>()?;
+            .collect::<Result<Vec<_>, Error>>()?;
         let page = episodes_page(&format!("{id}: every method of the run"), &runs)?;
         let rel = format!("episodes/{id}.html");
-        vtlift_files::write_atomic(out.join(&rel), page.as_bytes()).map_err(|e| e.to_string())?;
+        vtlift_files::write_atomic(out.join(&rel), page.as_bytes())?;
         links.push((
             rel,
             format!("{id} ({}, {} policies)", c.geometry, runs.len()),
@@ -405,7 +417,7 @@ pub fn write_run_report(
     let body = body + &extra;
     let html = crate::report::html::report_html(&title, &body, &figures, &links);
     let path = out.join("index.html");
-    vtlift_files::write_atomic(&path, html.as_bytes()).map_err(|e| e.to_string())?;
+    vtlift_files::write_atomic(&path, html.as_bytes())?;
     Ok(path)
 }
 
@@ -415,11 +427,11 @@ pub fn write_run_report(
 fn run_figures(
     run_dir: &std::path::Path,
     summary: &str,
-) -> Result<(Vec<(String, String)>, String), String> {
+) -> Result<(Vec<(String, String)>, String), Error> {
     let read = |rel: &str| {
         let p = run_dir.join(rel);
         p.exists()
-            .then(|| std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display())))
+            .then(|| std::fs::read_to_string(&p).map_err(Error::read(&p)))
             .transpose()
     };
     let mut figures = Vec::new();

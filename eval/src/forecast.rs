@@ -57,7 +57,7 @@ pub enum ForecastError {
     Data(#[from] vtlift_models::data::DataError),
     /// Recording the test trajectories failed.
     #[error("recording test trajectories: {0}")]
-    Collect(String),
+    Collect(#[source] Box<crate::Error>),
     /// Writing the outputs failed.
     #[error(transparent)]
     Report(#[from] crate::report::ReportError),
@@ -220,7 +220,7 @@ pub fn ensure_test_recordings(
         true,
         None,
     )
-    .map_err(ForecastError::Collect)?;
+    .map_err(|e| ForecastError::Collect(Box::new(e)))?;
     Ok(conditions
         .iter()
         .map(|c| crate::collect::recording_path(dir, c))
@@ -358,7 +358,7 @@ pub fn run_forecast(
         models.vt.len(),
         models.v.len()
     ));
-    let pool = vtlift_models::pool(cfg.threads).map_err(ForecastError::Input)?;
+    let pool = vtlift_models::pool(cfg.threads).map_err(|e| ForecastError::Input(e.to_string()))?;
     let scores = pool.install(|| score_all(&models, &test, &cal, cfg))?;
     bar.finish();
     let report = ForecastReport::new(&models, &scores, cfg, test_dir, data_dir);

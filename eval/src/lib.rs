@@ -13,13 +13,15 @@
 //! * [`diff`] and [`calibrate`]: rapier against MuJoCo, episode by episode;
 //! * [`report`]: tables (Markdown, LaTeX, CSV), SVG plots and atomic writes; [`explorer`]:
 //!   self-contained episode pages and the run report; [`frames`]: camera frames as PNG;
-//! * [`progress`]: how the long loops report (the command line draws the bars).
+//! * [`progress`]: how the long loops report (the command line draws the bars); [`Error`]:
+//!   the crate's error at its boundary.
 #![warn(missing_docs)]
 pub mod branches;
 pub mod calibrate;
 pub mod collect;
 pub mod conditions;
 pub mod diff;
+mod error;
 pub mod explorer;
 pub mod forecast;
 pub mod frames;
@@ -32,3 +34,5 @@ pub mod selector;
 pub mod stats;
 pub mod stress;
 pub mod tables;
+
+pub use error::Error;

@@ -22,6 +22,14 @@ pub enum MethodError {
     /// The list names no method.
     #[error("the method list is empty (name at least one, e.g. `ffb` or `study`)")]
     Empty,
+    /// The method's policy could not be built (a model that does not load, say).
+    #[error("method `{method}`: {reason}")]
+    Load {
+        /// Method.
+        method: String,
+        /// What its factory reported.
+        reason: String,
+    },
     /// The method needs trained models.
     #[error("method `{method}` needs trained models: {why}")]
     NeedsModels {
@@ -32,6 +40,8 @@ pub enum MethodError {
     },
 }
 
+/// Builds a method's policy, or says in words why it cannot (the registry names the method
+/// around the words: [`MethodError::Load`]).
 type Factory = dyn Fn() -> Result<Box<dyn Policy>, String> + Send + Sync;
 
 /// A method as the protocol runner sees it: a name, its table group, what its policy is
@@ -54,10 +64,16 @@ impl Method {
         name: impl Into<String>,
         group: impl Into<String>,
         factory: impl Fn() -> Result<Box<dyn Policy>, String> + Send + Sync + 'static,
-    ) -> Result<Self, String> {
-        let source = factory()?.source();
+    ) -> Result<Self, MethodError> {
+        let name = name.into();
+        let source = factory()
+            .map_err(|reason| MethodError::Load {
+                method: name.clone(),
+                reason,
+            })?
+            .source();
         Ok(Method {
-            name: name.into(),
+            name,
             group: group.into(),
             source,
             factory: Arc::new(factory),
@@ -65,8 +81,11 @@ impl Method {
     }
 
     /// A fresh policy (learned ones are read from disk again).
-    pub fn policy(&self) -> Result<Box<dyn Policy>, String> {
-        (self.factory)()
+    pub fn policy(&self) -> Result<Box<dyn Policy>, MethodError> {
+        (self.factory)().map_err(|reason| MethodError::Load {
+            method: self.name.clone(),
+            reason,
+        })
     }
 }
 
@@ -117,7 +136,7 @@ fn load_learned(name: &str, models: &Path) -> Result<Option<Box<dyn Policy>>, St
     {
         return Ok(Some(p));
     }
-    if let Some(p) = crate::selector::load_selector(name, models)? {
+    if let Some(p) = crate::selector::load_selector(name, models).map_err(|e| e.to_string())? {
         return Ok(Some(p));
     }
     load_imagined(name, models)

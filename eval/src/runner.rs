@@ -442,9 +442,12 @@ pub fn run_method(
     extra: &BTreeMap<String, String>,
     tactile_filter: Option<&mut dyn TactileFilter>,
 ) -> Result<EpisodeRecord, RunError> {
-    let mut policy = m.policy().map_err(|message| RunError::Policy {
+    let mut policy = m.policy().map_err(|e| RunError::Policy {
         method: m.name.clone(),
-        message,
+        message: match e {
+            crate::methods::MethodError::Load { reason, .. } => reason,
+            e => e.to_string(),
+        },
     })?;
     let ep = run_episode(
         env,

@@ -137,13 +137,17 @@ pub struct ModelAssisted {
 
 impl ModelAssisted {
     /// The selector on the world model in `wm_dir`.
-    pub fn load(name: &str, wm_dir: &Path, guarded: bool) -> Result<Self, String> {
-        let wm = load_world_model(wm_dir).map_err(|e| e.to_string())?;
+    pub fn load(name: &str, wm_dir: &Path, guarded: bool) -> Result<Self, crate::Error> {
+        let wm = load_world_model(wm_dir)?;
         if wm.wm.vision_only {
-            return Err(format!(
-                "{}: the selector needs a visuotactile world model",
-                wm_dir.display()
-            ));
+            return Err(crate::methods::MethodError::NeedsModels {
+                method: name.into(),
+                why: format!(
+                    "{} is a vision-only world model; the selector needs a visuotactile one",
+                    wm_dir.display()
+                ),
+            }
+            .into());
         }
         Ok(ModelAssisted {
             name: name.into(),
@@ -287,7 +291,7 @@ impl Policy for ModelAssisted {
 
 /// `model-s<k>` / `model-guard-s<k>` (k = 0, 1, 2) from `models/wm-vt-s<k>/`; `Ok(None)` for
 /// other names.
-pub fn load_selector(method: &str, models: &Path) -> Result<Option<Box<dyn Policy>>, String> {
+pub fn load_selector(method: &str, models: &Path) -> Result<Option<Box<dyn Policy>>, crate::Error> {
     let (guarded, rest) = if let Some(r) = method.strip_prefix("model-guard-s") {
         (true, r)
     } else if let Some(r) = method.strip_prefix("model-s") {
@@ -297,7 +301,7 @@ pub fn load_selector(method: &str, models: &Path) -> Result<Option<Box<dyn Polic
     };
     let seed: u64 = rest
         .parse()
-        .map_err(|_| format!("`{method}`: expected model[-guard]-s<seed>"))?;
+        .map_err(|_| crate::methods::MethodError::Unknown(method.into()))?;
     let dir = models.join(format!("wm-vt-s{seed}"));
     Ok(Some(Box::new(ModelAssisted::load(method, &dir, guarded)?)))
 }

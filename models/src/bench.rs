@@ -730,7 +730,7 @@ impl BenchOptions {
 pub fn learning_bench(o: &BenchOptions) -> Result<serde_json::Value, String> {
     // A bad VTLIFT_SIMD is an error here rather than a panic inside the first kernel.
     vtlift_learning::kernels::simd::from_env(std::env::var("VTLIFT_SIMD").ok().as_deref())?;
-    crate::in_pool(o.threads, |threads| run(o, threads))?
+    crate::in_pool(o.threads, |threads| run(o, threads)).map_err(|e| e.to_string())?
 }
 
 #[cfg(test)]

@@ -117,7 +117,7 @@ pub fn preset_by_name<T>(name: &str, presets: [fn() -> T; 3]) -> Result<T, Strin
 
 /// Runs `f(threads)` inside a rayon pool of `threads` workers, 0 meaning one per core; `f`
 /// gets the resolved count (learners pick sequential kernels for 1).
-pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce(usize) -> T + Send) -> Result<T, String> {
+pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce(usize) -> T + Send) -> Result<T, PoolError> {
     let pool = pool(threads)?;
     let n = pool.current_num_threads();
     Ok(pool.install(|| f(n)))
@@ -134,12 +134,14 @@ pub fn threads(threads: usize) -> usize {
 
 /// The rayon pool of `threads` workers (0: one per core) that every parallel stage runs in:
 /// the one place the project builds a pool, so a thread count means the same everywhere.
-pub fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+pub fn pool(threads: usize) -> Result<rayon::ThreadPool, PoolError> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(self::threads(threads))
         .build()
-        .map_err(|e| format!("thread pool: {e}"))
 }
+
+/// A worker pool the operating system would not start (threads it refused).
+pub use rayon::ThreadPoolBuildError as PoolError;
 
 /// Parameter counts of every network the project defines, by name (see `vtlift params`).
 pub fn param_counts() -> Vec<(&'static str, usize)> {

@@ -345,7 +345,7 @@ fn execute_fresh(conditions: &[Condition], cfg: &ExecConfig) -> Result<BranchDat
             "prefix {p}: branches start at 44..=130 so that all five actions are method-controlled"
         )));
     }
-    let pool = vtlift_models::pool(cfg.threads).map_err(BranchError::Config)?;
+    let pool = vtlift_models::pool(cfg.threads).map_err(|e| BranchError::Config(e.to_string()))?;
     pool.install(|| {
         let b = &cfg.progress;
         b.start("reference prefixes", "", conditions.len());

@@ -52,7 +52,7 @@ pub fn run_branches(
     out: &Path,
 ) -> Result<Summary> {
     let data = execute_all(conditions, cfg)?;
-    let pool = vtlift_models::pool(cfg.threads).map_err(BranchError::Config)?;
+    let pool = vtlift_models::pool(cfg.threads).map_err(|e| BranchError::Config(e.to_string()))?;
     let scores = pool.install(|| evaluate(&data, predictors))?;
     let summary = summarise_run(&data, &scores, cfg.tolerance);
     output::write_outputs(out, &data, &scores, &summary)?;

@@ -120,9 +120,7 @@ impl Dataset {
         let results = if threads == 0 {
             read()
         } else {
-            crate::pool(threads)
-                .map_err(DataError::Request)?
-                .install(read)
+            crate::pool(threads)?.install(read)
         };
         let episodes = results.into_iter().collect::<Result<Vec<_>>>()?;
         Ok(Dataset::from_episodes(episodes))

@@ -90,6 +90,9 @@ pub const MIN_STD: f32 = 1e-3;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum DataError {
+    /// The worker pool could not be started.
+    #[error("thread pool: {0}")]
+    Pool(#[from] crate::PoolError),
     /// A recording could not be read or decoded.
     #[error("{}: {source}", path.display())]
     Read {

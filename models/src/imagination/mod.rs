@@ -76,6 +76,9 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ImaginationError {
+    /// The worker pool could not be started.
+    #[error("thread pool: {0}")]
+    Pool(#[from] crate::PoolError),
     /// A file could not be written (atomically) or hashed.
     #[error(transparent)]
     File(#[from] vtlift_files::FileError),

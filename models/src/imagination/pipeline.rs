@@ -98,8 +98,7 @@ pub fn run_stage(
     progress: &mut (dyn FnMut(&Progress) + Send),
 ) -> Result<RunSummary> {
     opts.config.validate()?;
-    crate::in_pool(opts.threads, |threads| run(ds, opts, threads, progress))
-        .map_err(ImaginationError::Config)?
+    crate::in_pool(opts.threads, |threads| run(ds, opts, threads, progress))?
 }
 
 fn run(

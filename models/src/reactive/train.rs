@@ -153,8 +153,7 @@ pub fn train_reactive(
     cfg.validate()?;
     crate::in_pool(threads, |threads| {
         run(data, modality, seed, cfg, out, threads, progress)
-    })
-    .map_err(ReactiveError::Config)?
+    })?
 }
 
 fn run(

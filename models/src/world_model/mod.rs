@@ -40,6 +40,9 @@ use vtlift_learning::ParamStore;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum WmError {
+    /// The worker pool could not be started.
+    #[error("thread pool: {0}")]
+    Pool(#[from] crate::PoolError),
     /// A file could not be written (atomically) or hashed.
     #[error(transparent)]
     File(#[from] vtlift_files::FileError),

@@ -187,8 +187,7 @@ pub fn train_world_model(
     cfg.check()?;
     crate::in_pool(opts.threads.max(1), |threads| {
         run(ds, opts, threads, progress)
-    })
-    .map_err(WmError::Config)?
+    })?
 }
 
 fn run(
