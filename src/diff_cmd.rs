@@ -70,8 +70,7 @@ pub fn run(a: DiffArgs) -> Result<()> {
         a.threads,
         a.traces,
         &crate::progress::bars(a.quiet),
-    )
-    .map_err(anyhow::Error::msg)?;
+    )?;
     eprintln!(
         "{} pairs in {:.1} s",
         s.episodes,
@@ -121,8 +120,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     }
     let text = std::fs::read_to_string(&a.grid)
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.grid.display()))?;
-    let rows = vtlift_eval::calibrate::Grid::expand(&text, &a.grid.display().to_string())
-        .map_err(anyhow::Error::msg)?;
+    let rows = vtlift_eval::calibrate::Grid::expand(&text, &a.grid.display().to_string())?;
     let ms = vtlift_eval::methods::resolve(&a.methods)?;
     let conds = vtlift_eval::conditions::resolve(&a.conditions)?;
     vtlift_files::check_output_dir(&a.out)?;
@@ -142,8 +140,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         a.threads,
         &crate::progress::bars(a.quiet),
         &command,
-    )
-    .map_err(anyhow::Error::msg)?;
+    )?;
     print!("{}", vtlift_eval::calibrate::table_md(&cal, &command));
     eprintln!(
         "{} settings × {} pairs in {:.1} s; best settings in {}",

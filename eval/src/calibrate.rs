@@ -11,6 +11,7 @@ use crate::methods::Method;
 use crate::progress::Progress;
 use crate::report::write_atomic;
 use crate::stats::describe::percentile;
+use crate::Error;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -41,14 +42,18 @@ pub struct Grid {
 impl Grid {
     /// Parses and expands a grid file into checked settings, each with the varied values
     /// that label its row. Every row is validated before anything runs.
-    pub fn expand(text: &str, origin: &str) -> Result<Vec<(String, RapierParams)>, String> {
-        let g: Grid = serde_json::from_str(text).map_err(|e| format!("{origin}: {e}"))?;
+    pub fn expand(text: &str, origin: &str) -> Result<Vec<(String, RapierParams)>, Error> {
+        let bad = |reason: String| Error::Grid {
+            origin: origin.to_string(),
+            reason,
+        };
+        let g: Grid = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
         let mut rows = vec![(Vec::<String>::new(), g.base.clone())];
         for (field, values) in &g.vary {
             let vals = values
                 .as_array()
                 .filter(|v| !v.is_empty())
-                .ok_or_else(|| format!("{origin}: vary.{field} must be a non-empty list"))?;
+                .ok_or_else(|| bad(format!("vary.{field} must be a non-empty list")))?;
             rows = rows
                 .into_iter()
                 .flat_map(|(label, map)| {
@@ -63,12 +68,12 @@ impl Grid {
                 .collect();
         }
         if rows.len() > 1000 {
-            return Err(format!("{origin}: {} rows; at most 1,000", rows.len()));
+            return Err(bad(format!("{} rows; at most 1,000", rows.len())));
         }
         rows.into_iter()
             .map(|(label, map)| {
                 let text = serde_json::Value::Object(map).to_string();
-                let p = RapierParams::from_json(&text, origin).map_err(|e| e.to_string())?;
+                let p = RapierParams::from_json(&text, origin)?;
                 Ok((label.join(" "), p))
             })
             .collect()
@@ -116,17 +121,21 @@ fn run_all(
     pairs: &[(&Method, &Condition)],
     pool: &rayon::ThreadPool,
     bar: &Progress,
-) -> Result<Vec<Run>, String> {
+) -> Result<Vec<Run>, Error> {
     pool.install(|| {
         pairs
             .par_iter()
             .map_init(
                 || LiftEnv::new(engine.clone(), false).map_err(|e| e.to_string()),
                 |env, (m, c)| {
-                    let env = env.as_mut().map_err(|e| e.clone())?;
+                    let failed = |e: String| Error::Episode {
+                        episode: c.episode_id.clone(),
+                        reason: format!("{} on {}: {e}", m.name, engine.name()),
+                    };
+                    let env = env.as_mut().map_err(|e| failed(e.clone()))?;
                     let ep = run_episode(
                         env,
-                        m.policy().map_err(|e| e.to_string())?.as_mut(),
+                        m.policy()?.as_mut(),
                         c,
                         RunOptions {
                             trajectory: true,
@@ -135,7 +144,7 @@ fn run_all(
                             ..Default::default()
                         },
                     )
-                    .map_err(|e| format!("{} {} {}: {e}", engine.name(), m.name, c.episode_id))?;
+                    .map_err(|e| failed(e.to_string()))?;
                     bar.inc();
                     let t = ep.trajectory.as_ref().expect("trajectory requested");
                     Ok((ep.record, hold_profile(t)))
@@ -209,15 +218,15 @@ pub fn calibrate(
     threads: usize,
     progress: &Progress,
     command: &str,
-) -> Result<Calibration, String> {
-    vtlift_files::check_output_dir(out).map_err(|e| e.to_string())?;
+) -> Result<Calibration, Error> {
+    vtlift_files::check_output_dir(out)?;
     let pairs: Vec<(&Method, &Condition)> = methods
         .iter()
         .flat_map(|m| conditions.iter().map(move |c| (m, c)))
         .collect();
     let bar = progress;
     bar.start("calibrate", "episodes", pairs.len() * (rows.len() + 1));
-    let pool = vtlift_models::pool(threads).map_err(|e| e.to_string())?;
+    let pool = vtlift_models::pool(threads)?;
     let mujoco = run_all(&Engine::from(BackendKind::Mujoco), &pairs, &pool, bar)?;
     let mut table = Vec::new();
     for (label, params) in rows {
@@ -260,8 +269,7 @@ pub fn calibrate(
                 .replace('"', "\"\"")
         ));
     }
-    let w =
-        |name: &str, bytes: &[u8]| write_atomic(out.join(name), bytes).map_err(|e| e.to_string());
+    let w = |name: &str, bytes: &[u8]| write_atomic(out.join(name), bytes);
     w("calibration.md", table_md(&cal, command).as_bytes())?;
     w("calibration.csv", csv.as_bytes())?;
     w("calibration.json", pretty(&cal).as_bytes())?;
@@ -299,11 +307,18 @@ mod tests {
         );
         assert!(rows.iter().all(|(_, p)| p.solver_iterations == 2));
         assert_eq!(rows[3].1.pad_damping, 300.0);
+        // A bad value is the engine's own error; a bad grid is a grid error.
         let e = Grid::expand(r#"{"vary": {"contact_hz": [120, -1]}}"#, "g.json").unwrap_err();
-        assert!(e.contains("contact_hz"), "{e}");
+        assert!(matches!(e, Error::Sim(_)), "{e:?}");
+        assert!(e.to_string().contains("contact_hz"), "{e}");
         let e = Grid::expand(r#"{"vary": {"pad_damping": []}}"#, "g.json").unwrap_err();
-        assert!(e.contains("non-empty"), "{e}");
+        assert!(matches!(e, Error::Grid { .. }), "{e:?}");
+        assert!(
+            e.to_string()
+                .contains("g.json: vary.pad_damping must be a non-empty list"),
+            "{e}"
+        );
         let e = Grid::expand(r#"{"vary": {"no_such": [1]}}"#, "g.json").unwrap_err();
-        assert!(e.contains("no_such"), "{e}");
+        assert!(e.to_string().contains("no_such"), "{e}");
     }
 }

@@ -177,15 +177,16 @@ pub fn run_diff(
     threads: usize,
     traces: usize,
     progress: &crate::progress::Progress,
-) -> Result<DiffSummary, String> {
+) -> Result<DiffSummary, crate::Error> {
+    use crate::Error;
     let jobs: Vec<(usize, usize)> = (0..methods.len())
         .flat_map(|m| (0..conditions.len()).map(move |c| (m, c)))
         .collect();
     let bar = progress;
     bar.start("rapier vs MuJoCo", "pairs", jobs.len());
-    let pool = vtlift_models::pool(threads).map_err(|e| e.to_string())?;
+    let pool = vtlift_models::pool(threads)?;
     type Pair = (Episode, Episode);
-    let results: Vec<Result<Pair, String>> = pool.install(|| {
+    let results: Vec<Result<Pair, Error>> = pool.install(|| {
         jobs.par_iter()
             .map_init(
                 || -> Result<(LiftEnv, LiftEnv), String> {
@@ -202,28 +203,22 @@ pub fn run_diff(
                     ))
                 },
                 |envs, &(mi, ci)| {
-                    let (er, em) = envs.as_mut().map_err(|e| e.clone())?;
                     let (m, c) = (&methods[mi], &conditions[ci]);
+                    let failed = |engine: &str, e: String| Error::Episode {
+                        episode: c.episode_id.clone(),
+                        reason: format!("{} on {engine}: {e}", m.name),
+                    };
+                    let (er, em) = envs.as_mut().map_err(|e| failed("both", e.clone()))?;
                     let opts = || RunOptions {
                         trajectory: true,
                         no_images: true,
                         group: Some(m.group.clone()),
                         ..Default::default()
                     };
-                    let a = run_episode(
-                        er,
-                        m.policy().map_err(|e| e.to_string())?.as_mut(),
-                        c,
-                        opts(),
-                    )
-                    .map_err(|e| format!("rapier {} {}: {e}", m.name, c.episode_id))?;
-                    let b = run_episode(
-                        em,
-                        m.policy().map_err(|e| e.to_string())?.as_mut(),
-                        c,
-                        opts(),
-                    )
-                    .map_err(|e| format!("mujoco {} {}: {e}", m.name, c.episode_id))?;
+                    let a = run_episode(er, m.policy()?.as_mut(), c, opts())
+                        .map_err(|e| failed("rapier", e.to_string()))?;
+                    let b = run_episode(em, m.policy()?.as_mut(), c, opts())
+                        .map_err(|e| failed("mujoco", e.to_string()))?;
                     bar.inc();
                     Ok((a, b))
                 },
@@ -235,7 +230,7 @@ pub fn run_diff(
     let (mut sub, mut hold, mut peaks) = (Vec::new(), Vec::new(), Vec::new());
     let mut rows = Vec::new();
     let (mut rec_r, mut rec_m) = (Vec::new(), Vec::new());
-    std::fs::create_dir_all(out.join("traces")).map_err(|e| format!("{}: {e}", out.display()))?;
+    vtlift_files::check_output_dir(out.join("traces"))?;
     for (k, (a, b)) in pairs.iter().enumerate() {
         let (ta, tb) = (
             a.trajectory.as_ref().expect("trajectory"),
@@ -254,8 +249,7 @@ pub fn run_diff(
         });
         if k % conditions.len().max(1) < traces {
             let name = format!("{}_{}.svg", a.record.method, a.record.episode_id);
-            write_atomic(out.join("traces").join(name), trace_svg(ta, tb).as_bytes())
-                .map_err(|e| e.to_string())?;
+            write_atomic(out.join("traces").join(name), trace_svg(ta, tb).as_bytes())?;
         }
         rec_r.push(a.record.clone());
         rec_m.push(b.record.clone());
@@ -319,15 +313,14 @@ pub fn run_diff(
             .map(|r| serde_json::to_string(r).expect("serialise") + "\n")
             .collect::<String>()
     };
-    let w =
-        |name: &str, bytes: &[u8]| write_atomic(out.join(name), bytes).map_err(|e| e.to_string());
+    let w = |name: &str, bytes: &[u8]| write_atomic(out.join(name), bytes);
     w("rows.csv", csv.as_bytes())?;
     w("episodes_rapier.jsonl", jsonl(&rec_r).as_bytes())?;
     w("episodes_mujoco.jsonl", jsonl(&rec_m).as_bytes())?;
     w(
         "summary.json",
         serde_json::to_string_pretty(&summary)
-            .map_err(|e| e.to_string())?
+            .expect("the summary serialises")
             .as_bytes(),
     )?;
     Ok(summary)

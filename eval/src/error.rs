@@ -17,6 +17,14 @@ pub enum Error {
         /// What is wrong with it.
         reason: String,
     },
+    /// A calibration grid file that cannot be expanded into rapier settings.
+    #[error("calibration grid {origin}: {reason}")]
+    Grid {
+        /// The file (or `<string>`).
+        origin: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A method name, a method list or a method's models.
     #[error(transparent)]
     Method(#[from] crate::methods::MethodError),
