@@ -163,7 +163,7 @@ fn bad_condition_specs_and_outputs_fail_before_any_episode() {
         ("sample:id:18446744073709551615:2", "overflow"),
         ("sample:id:18446744073709551616:1", "not a seed"),
     ] {
-        let e = resolve(spec).unwrap_err();
+        let e = resolve(spec).unwrap_err().to_string();
         assert!(e.contains(what), "{spec}: {e}");
     }
     // --out naming a file.
@@ -212,6 +212,9 @@ fn collect_refuses_recordings_of_another_condition_then_replaces_them() {
         None,
     )
     .unwrap_err();
+    // A stale recording is the runner's refusal, passed through typed.
+    assert!(matches!(e, vtlift_eval::Error::Run(_)), "{e:?}");
+    let e = e.to_string();
     assert!(
         e.contains("1 record(s)") && e.contains("another condition") && e.contains("--replace"),
         "{e}"

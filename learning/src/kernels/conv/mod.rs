@@ -10,13 +10,15 @@
 //! the output gradient transposed to `[pixel][channel]`.
 //!
 //! Each kernel has an AVX-512 form, an AVX2+FMA form (the same tiles in 8-lane halves,
-//! summing in the same order, so both give the same bits) and a portable reference twin
-//! ([`reference`](mod@reference)), chosen by [`simd::level`].
+//! summing in the same order, so both give the same bits) and a portable form (the same
+//! arithmetic as the plain reference twin [`reference`](mod@reference), register-tiled,
+//! with the reference's bits), chosen by [`simd::level`].
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
+mod portable;
 pub mod reference;
 #[cfg(target_arch = "x86_64")]
 mod wide;
@@ -145,7 +147,7 @@ pub fn forward_image(
         // SAFETY: as above.
         #[cfg(target_arch = "x86_64")]
         Level::Avx2 => unsafe { avx2::forward_image(g, x, wp, bias, relu, out) },
-        _ => reference::forward_image(g, x, wp, bias, relu, out),
+        _ => portable::forward_image(g, x, wp, bias, relu, out),
     }
 }
 
@@ -162,7 +164,7 @@ pub fn weight_grad_image(g: &ConvGeom, x: &[f32], dyt: &[f32], dwp: &mut [f32]) 
         // SAFETY: as above.
         #[cfg(target_arch = "x86_64")]
         Level::Avx2 => unsafe { avx2::weight_grad_image(g, x, dyt, dwp) },
-        _ => reference::weight_grad_image(g, x, dyt, dwp),
+        _ => portable::weight_grad_image(g, x, dyt, dwp),
     }
 }
 
@@ -478,6 +480,46 @@ mod tests {
                     check_all_kernels_against_naive();
                 });
             }
+        }
+    }
+
+    #[test]
+    fn the_tiled_portable_kernels_give_the_reference_bits() {
+        let mut shapes = SHAPES.to_vec();
+        // Widths that leave every tile remainder, and a 9-wide kernel.
+        shapes.extend([
+            (3, 17, 23, 20, 3, 3, 1),
+            (2, 21, 30, 7, 9, 9, 2),
+            (4, 9, 9, 16, 1, 1, 1),
+        ]);
+        for &(c_in, h, w, c_out, kh, kw, stride) in &shapes {
+            let g = ConvGeom {
+                c_in,
+                h,
+                w,
+                c_out,
+                kh,
+                kw,
+                stride,
+            };
+            let x = vals(g.in_len(), 0.1);
+            let wp = pack_weight(&g, &vals(g.c_out * g.k(), 0.5));
+            let b = vals(g.c_out, 0.9);
+            for relu in [false, true] {
+                let (mut a, mut r) = (vec![0.0; g.out_len()], vec![0.0; g.out_len()]);
+                portable::forward_image(&g, &x, &wp, &b, relu, &mut a);
+                reference::forward_image(&g, &x, &wp, &b, relu, &mut r);
+                let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&r), "forward {g:?} relu {relu}");
+            }
+            let dyt = vals(g.pixels() * g.c_pad(), 1.7);
+            let (mut a, mut r) = (vec![0.25; wp.len()], vec![0.25; wp.len()]);
+            portable::weight_grad_image(&g, &x, &dyt, &mut a);
+            reference::weight_grad_image(&g, &x, &dyt, &mut r);
+            assert!(
+                a.iter().zip(&r).all(|(p, q)| p.to_bits() == q.to_bits()),
+                "weight grad {g:?}"
+            );
         }
     }
 
