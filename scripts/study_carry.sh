@@ -62,7 +62,12 @@ case "$cmd" in
   restore)
     [ -d "$carry" ] || { echo "error: nothing carried for $(basename "$run") ($carry)" >&2; exit 1; }
     mkdir -p "$run/models"
-    [ -e "$run/stages.json" ] || cp "$carry/stages.json" "$run/"
+    if [ ! -e "$run/stages.json" ]; then
+      cp "$carry/stages.json" "$run/"
+    elif ! cmp -s "$carry/stages.json" "$run/stages.json"; then
+      echo "warning: $run/stages.json exists and differs from the carried one: kept it; models the" >&2
+      echo "  run's own log does not list will be trained again (restore into a fresh folder)" >&2
+    fi
     cp -r -n "$carry/models/." "$run/models/"
     echo "restored $carry into $run"
     ;;
