@@ -79,6 +79,9 @@ fn main() {
         let dyt = vec![0.5; g.pixels() * g.c_pad()];
         let mut dwp = vec![0.0; wp.len()];
         let tw = time(10, || conv::weight_grad_image(&g, &x, &dyt, &mut dwp));
+        let twr = time(2, || {
+            conv::reference::weight_grad_image(&g, &x, &dyt, &mut dwp)
+        });
         if conv::wide_applies(&g) {
             let mut xs = Vec::new();
             conv::split_image(&g, &x, &mut xs);
@@ -94,13 +97,14 @@ fn main() {
             );
         }
         println!(
-            "{:?}: fwd {:.1} us {:.1} GFLOP/s (ref {:.1}), wgrad {:.1} us {:.1} GFLOP/s",
+            "{:?}: fwd {:.1} us {:.1} GFLOP/s (ref {:.1}), wgrad {:.1} us {:.1} GFLOP/s (ref {:.1})",
             (g.c_in, g.h, g.kh, g.stride),
             t * 1e6,
             flops / t / 1e9,
             flops / tr / 1e9,
             tw * 1e6,
-            flops / tw / 1e9
+            flops / tw / 1e9,
+            flops / twr / 1e9
         );
     }
     for (m, n, k) in [
