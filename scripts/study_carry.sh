@@ -48,12 +48,14 @@ case "$cmd" in
     {
       echo "# Carried state of an unfinished run"
       echo
-      echo "Saved $(date -u +%FT%TZ) from \`$run\` at commit $(git -C "$repo" rev-parse --short HEAD)"
+      echo "Saved $(date -u +%FT%TZ) from \`$run\` with the checkout at $(git -C "$repo" rev-parse --short HEAD) (the binaries of each"
+      echo "sitting are named in \`stages.json\`)"
       echo "on $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | xargs) ($(nproc) cores)."
       echo "$n model directories$( [ "$partial" = yes ] && [ -d "$run/models/.partial" ] && echo ' and the IQL checkpoints of the unit in progress')."
       echo
-      echo "Resume on any machine: \`scripts/study_carry.sh restore $run\`, then the same"
-      echo "\`vtlift reproduce\` command; see \`scripts/study_carry.sh\` for what is reused and when."
+      echo "Resume on any machine: \`scripts/study_carry.sh restore DIR\` into a fresh folder named"
+      echo "\`$(basename "$run")\` (\`runs/$(basename "$run")\`, say), then the same \`vtlift reproduce\` command"
+      echo "with \`--out DIR\`; \`scripts/study_carry.sh\` says what is reused and when."
     } > "$tmp/README.md"
     rm -rf "$carry"
     mv "$tmp" "$carry"
