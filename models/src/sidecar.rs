@@ -8,6 +8,40 @@ use serde::Serialize;
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
 
+/// A sidecar that could not be written or read.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SidecarError {
+    /// The value does not serialise to JSON (a map with non-string keys, say).
+    #[error("{}: cannot be written as JSON: {reason}", path.display())]
+    Serialize {
+        /// The sidecar.
+        path: PathBuf,
+        /// The serialiser's message.
+        reason: String,
+    },
+    /// The file could not be read.
+    #[error("{}: {source}", path.display())]
+    Read {
+        /// The sidecar.
+        path: PathBuf,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not JSON.
+    #[error("{}: not JSON: {reason}", path.display())]
+    Json {
+        /// The sidecar.
+        path: PathBuf,
+        /// The parser's message.
+        reason: String,
+    },
+    /// The file (or its timings) could not be written atomically.
+    #[error(transparent)]
+    File(#[from] vtlift_files::FileError),
+}
+
 /// Field names that hold wall-clock timings (seconds), wherever they sit in a sidecar.
 pub const TIMING_KEYS: [&str; 4] = ["wall_s", "wall_time_s", "mean_update_s", "elapsed_s"];
 
@@ -77,20 +111,28 @@ fn merge(v: &mut Value, t: Value) {
 
 /// Writes `value` as pretty JSON to `path` without its timings, and the timings to
 /// [`timing_path`]; both atomically, timings first (a sidecar marks a finished run).
-pub fn write_sidecar(path: &Path, value: &impl Serialize) -> Result<(), String> {
-    let mut v = serde_json::to_value(value).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn write_sidecar(path: &Path, value: &impl Serialize) -> Result<(), SidecarError> {
+    let mut v = serde_json::to_value(value).map_err(|e| SidecarError::Serialize {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
     let timing = split(&mut v).unwrap_or(Value::Object(Map::new()));
     let text = |v: &Value| serde_json::to_string_pretty(v).expect("JSON values serialise");
-    vtlift_files::write_atomic(timing_path(path), text(&timing).as_bytes())
-        .map_err(|e| e.to_string())?;
-    vtlift_files::write_atomic(path, text(&v).as_bytes()).map_err(|e| e.to_string())
+    vtlift_files::write_atomic(timing_path(path), text(&timing).as_bytes())?;
+    Ok(vtlift_files::write_atomic(path, text(&v).as_bytes())?)
 }
 
 /// Reads a sidecar written by [`write_sidecar`] as a JSON value, timings merged back when
 /// their file is present (a missing or unreadable timing file only loses the timings).
-pub fn read_sidecar(path: &Path) -> Result<Value, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
-    let mut v: Value = serde_json::from_str(&text).map_err(|e| format!("not JSON: {e}"))?;
+pub fn read_sidecar(path: &Path) -> Result<Value, SidecarError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SidecarError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut v: Value = serde_json::from_str(&text).map_err(|e| SidecarError::Json {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
     if let Some(t) = std::fs::read_to_string(timing_path(path))
         .ok()
         .and_then(|t| serde_json::from_str::<Value>(&t).ok())
@@ -120,6 +162,25 @@ mod tests {
         assert_eq!(read_sidecar(&side).unwrap(), v);
         std::fs::remove_file(timing_path(&side)).unwrap();
         assert_eq!(read_sidecar(&side).unwrap(), plain);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_missing_or_corrupt_sidecar_is_an_error_naming_the_file() {
+        let dir = std::env::temp_dir().join(format!("vtlift-sidecar-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let missing = dir.join("none.json");
+        let e = read_sidecar(&missing).unwrap_err();
+        assert!(matches!(e, SidecarError::Read { .. }), "{e:?}");
+        assert!(e.to_string().contains("none.json"), "{e}");
+        let bad = dir.join("bad.json");
+        std::fs::write(&bad, "{ not json").unwrap();
+        let e = read_sidecar(&bad).unwrap_err();
+        assert!(matches!(e, SidecarError::Json { .. }), "{e:?}");
+        assert!(e.to_string().contains("bad.json: not JSON"), "{e}");
+        let keys = std::collections::BTreeMap::from([((1, 2), 3)]);
+        let e = write_sidecar(&dir.join("k.json"), &keys).unwrap_err();
+        assert!(matches!(e, SidecarError::Serialize { .. }), "{e:?}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -217,7 +217,7 @@ pub fn save_actor_dir(
         )]);
         ps.save(dir.join(file), &meta)?;
     }
-    crate::sidecar::write_sidecar(&side, sidecar).map_err(|e| bad(&side, e))
+    Ok(crate::sidecar::write_sidecar(&side, sidecar)?)
 }
 
 /// Reads an actor directory (sidecar and `actor.safetensors`, strictly).
@@ -229,7 +229,7 @@ pub fn load_actor_dir(dir: &Path) -> Result<LoadedActor> {
             "cannot read the sidecar (missing); is the run complete?",
         ));
     }
-    let value = crate::sidecar::read_sidecar(&side).map_err(|e| bad(&side, e))?;
+    let value = crate::sidecar::read_sidecar(&side)?;
     if value.get("format").and_then(|f| f.as_str()) != Some(FORMAT) {
         return Err(bad(&side, format!("`format` is not \"{FORMAT}\"")));
     }

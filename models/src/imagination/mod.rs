@@ -76,6 +76,9 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ImaginationError {
+    /// A sidecar that could not be written or read.
+    #[error(transparent)]
+    SidecarFile(#[from] crate::sidecar::SidecarError),
     /// The worker pool could not be started.
     #[error("thread pool: {0}")]
     Pool(#[from] crate::PoolError),

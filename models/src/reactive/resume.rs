@@ -2,8 +2,9 @@
 //! optimisers, the batch stream and the logged windows go to `OUT/.partial/iql-<m>-s<seed>/`,
 //! so a stopped run continues where it stopped and ends with the same bytes as one that never
 //! stopped. The checkpoint is keyed by everything the run depends on (the sidecar's data,
-//! configuration, seed and thread count, and the BC actor it starts from); another key or a
-//! damaged checkpoint means starting over. It is removed when the run finishes.
+//! configuration, seed and thread count, the BC actor it starts from and the SIMD level of
+//! the kernels); another key or a damaged checkpoint means starting over. It is removed
+//! when the run finishes.
 use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};

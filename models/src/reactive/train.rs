@@ -85,8 +85,7 @@ fn save(ps: &ParamStore, dir: &Path, file: &str, method: &str, role: &str) -> Re
 }
 
 fn finish_dir(dir: &Path, sidecar: &Value) -> Result<()> {
-    crate::sidecar::write_sidecar(&dir.join(SIDECAR), sidecar)
-        .map_err(|e| ReactiveError::Data(format!("sidecar: {e}")))
+    Ok(crate::sidecar::write_sidecar(&dir.join(SIDECAR), sidecar)?)
 }
 
 fn val_mse(bc: &BcLearner<crate::nets::ReactiveActor>, data: &ReactiveData) -> Result<f64> {
@@ -277,10 +276,13 @@ fn run(
     // ---- IQL ----
     let t1 = Instant::now();
     let iql_name = method_dir_name("iql", modality, seed);
-    // A checkpoint is of this run only: same data, configuration, seed, threads, BC actor.
+    // A checkpoint is of this run only: same data, configuration, seed, threads, BC actor,
+    // and kernel level (levels sum in different orders: a run resumed at another level would
+    // match neither level's uninterrupted run).
     let ck_dir = super::resume::dir(out, &iql_name);
     let ck_key = json!({
         "run": common,
+        "simd": vtlift_learning::kernels::simd::level().name(),
         "bc_actor_sha256": vtlift_files::sha256_hex(&best_ps.to_safetensors(&BTreeMap::new())),
     });
     let ck_every = super::resume::every(cfg.iql_updates);

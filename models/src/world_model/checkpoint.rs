@@ -112,12 +112,10 @@ pub fn save_world_model(out: &Path, trained: &Trained) -> Result<()> {
         ("seed".to_string(), trained.sidecar.seed.to_string()),
     ]);
     trained.ps.save(out.join(CHECKPOINT), &meta)?;
-    crate::sidecar::write_sidecar(&out.join(SIDECAR), &trained.sidecar).map_err(|reason| {
-        WmError::Sidecar {
-            path: out.join(SIDECAR),
-            reason,
-        }
-    })
+    Ok(crate::sidecar::write_sidecar(
+        &out.join(SIDECAR),
+        &trained.sidecar,
+    )?)
 }
 
 /// Reads a world model from a directory holding `model.json` and its checkpoint (or from
@@ -138,7 +136,7 @@ pub fn load_world_model(path: &Path) -> Result<LoadedWorldModel> {
         path: sidecar_path.clone(),
         reason,
     };
-    let value = crate::sidecar::read_sidecar(&sidecar_path).map_err(bad)?;
+    let value = crate::sidecar::read_sidecar(&sidecar_path)?;
     if value.get("format").and_then(|f| f.as_str()) != Some(FORMAT) {
         return Err(bad(format!("`format` is not \"{FORMAT}\"")));
     }

@@ -40,6 +40,9 @@ use vtlift_learning::ParamStore;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum WmError {
+    /// A sidecar that could not be written or read.
+    #[error(transparent)]
+    SidecarFile(#[from] crate::sidecar::SidecarError),
     /// The worker pool could not be started.
     #[error("thread pool: {0}")]
     Pool(#[from] crate::PoolError),

@@ -340,10 +340,14 @@ fn bad_checkpoints_are_clear_errors() {
         "{e}"
     );
     std::fs::write(dir.join(SIDECAR), b"{ not json").unwrap();
-    assert!(matches!(
-        load_world_model(&dir),
-        Err(WmError::Sidecar { .. })
-    ));
+    let e = load_world_model(&dir).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            WmError::SidecarFile(crate::sidecar::SidecarError::Json { .. })
+        ) && e.to_string().contains("model.json: not JSON"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
     assert!(matches!(load_world_model(&dir), Err(WmError::Io { .. })));
 }

@@ -365,7 +365,34 @@ fn a_stopped_iql_run_resumes_to_the_same_bytes() {
             .any(|l| l.contains("not used: it is of another run")),
         "{logs:?}"
     );
-    for d in [whole, out, other] {
+    // A checkpoint of another kernel level is refused too: its sums differ.
+    let level = tmp("resume-level");
+    let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut stop = |p: &crate::reactive::Progress| {
+            if p.phase == "iql" && p.step == 4 {
+                panic!("stopped")
+            }
+        };
+        train_reactive(data(), Modality::Vt, 5, &cfg, &level, 1, &mut stop)
+    }));
+    let state = level.join(".partial/iql-vt-s5/state.json");
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&state).unwrap()).unwrap();
+    let here = vtlift_learning::kernels::simd::level().name();
+    assert_eq!(doc["key"]["simd"], here, "the key names the kernel level");
+    doc["key"]["simd"] = serde_json::json!(if here == "avx2" { "avx512" } else { "avx2" });
+    std::fs::write(&state, doc.to_string()).unwrap();
+    let mut logs = Vec::new();
+    train_reactive(data(), Modality::Vt, 5, &cfg, &level, 1, &mut |p| {
+        logs.extend(p.log.clone())
+    })
+    .unwrap();
+    assert!(
+        logs.iter()
+            .any(|l| l.contains("not used: it is of another run")),
+        "{logs:?}"
+    );
+    for d in [whole, out, other, level] {
         std::fs::remove_dir_all(d).unwrap();
     }
 }
