@@ -145,6 +145,15 @@ pub fn stage() -> impl clap::builder::TypedValueParser<Value = vtlift_eval::pipe
         .map(|s| s.parse().expect("a listed stage"))
 }
 
+/// `bench learning --only`: wm, enc or iql (listed in `--help`).
+pub fn bench_part() -> impl clap::builder::TypedValueParser<Value = vtlift_models::bench::BenchPart>
+{
+    use clap::builder::TypedValueParser;
+    use vtlift_models::bench::BenchPart;
+    clap::builder::PossibleValuesParser::new(BenchPart::ALL.map(BenchPart::name))
+        .map(|s| s.parse().expect("a listed part"))
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

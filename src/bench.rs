@@ -66,24 +66,14 @@ enum BenchWhat {
         #[arg(long, value_name = "FILE")]
         torch: Option<std::path::PathBuf>,
         /// Time only these parts (comma-separated; the others report `skipped`).
-        #[arg(long, value_delimiter = ',', default_value = "wm,enc,iql")]
-        only: Vec<Part>,
+        #[arg(long, value_delimiter = ',', default_value = "wm,enc,iql",
+              value_parser = crate::args::bench_part())]
+        only: Vec<vtlift_models::bench::BenchPart>,
         /// Do not wait for a quiet machine before each repeat (profiling on a busy machine:
         /// the figures then include other processes' load).
         #[arg(long)]
         no_wait: bool,
     },
-}
-
-/// A part of `bench learning`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum Part {
-    /// World-model training step.
-    Wm,
-    /// Encoder forward passes.
-    Enc,
-    /// IQL update.
-    Iql,
 }
 
 /// The three rates compared with the torch script: (name, path in vtlift's report, path in
@@ -354,16 +344,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
         } => {
             // A bad reference file fails before minutes of timing.
             let reference = torch.as_deref().map(read_torch).transpose()?;
-            use vtlift_models::bench::{learning_bench, BenchOptions, BenchPart};
+            use vtlift_models::bench::{learning_bench, BenchOptions};
             let opts = BenchOptions {
-                parts: only
-                    .iter()
-                    .map(|p| match p {
-                        Part::Wm => BenchPart::Wm,
-                        Part::Enc => BenchPart::Enc,
-                        Part::Iql => BenchPart::Iql,
-                    })
-                    .collect(),
+                parts: only,
                 wait_for_quiet: !no_wait,
                 ..BenchOptions::all(steps, threads)
             };

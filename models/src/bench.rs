@@ -587,7 +587,7 @@ fn run(o: &BenchOptions, threads: usize) -> BenchResult<Value> {
     // Measured before and after the timings (the better of the two): a shared machine's
     // speed drifts within a sitting.
     let peak_before = peak::measure(5);
-    let wm_rep = if want(BenchPart::Wm) {
+    let mut wm_rep = if want(BenchPart::Wm) {
         let wm_batch = WmBatch::new(WM_BATCH, &mut rng)?;
         let mut wm = WmTrainer::new(par);
         let (best, med, log) = time_it(steps, wait, || wm.step(&wm_batch).map(|_| ()))?;
@@ -602,7 +602,7 @@ fn run(o: &BenchOptions, threads: usize) -> BenchResult<Value> {
     } else {
         (skipped(), skipped())
     };
-    let iql_rep = if want(BenchPart::Iql) {
+    let mut iql_rep = if want(BenchPart::Iql) {
         let iql_batch = IqlBatch {
             obs: Obs::new(IQL_BATCH, &mut rng)?,
             next_obs: Obs::new(IQL_BATCH, &mut rng)?,
@@ -624,7 +624,6 @@ fn run(o: &BenchOptions, threads: usize) -> BenchResult<Value> {
         (Some(a), Some(b)) => Some(if a.gflops >= b.gflops { a } else { b }),
         (a, b) => a.or(b),
     };
-    let (mut wm_rep, mut iql_rep) = (wm_rep, iql_rep);
     if let Some(p) = peak {
         for r in [&mut wm_rep, &mut iql_rep] {
             if let Some(g) = r["gflops_per_s_median"].as_f64() {
@@ -700,6 +699,30 @@ pub enum BenchPart {
     Iql,
 }
 
+impl BenchPart {
+    /// Every part, in the order they run.
+    pub const ALL: [BenchPart; 3] = [BenchPart::Wm, BenchPart::Enc, BenchPart::Iql];
+
+    /// The name `bench learning --only` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            BenchPart::Wm => "wm",
+            BenchPart::Enc => "enc",
+            BenchPart::Iql => "iql",
+        }
+    }
+}
+
+impl std::str::FromStr for BenchPart {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        BenchPart::ALL
+            .into_iter()
+            .find(|p| p.name() == s.trim())
+            .ok_or_else(|| format!("unknown benchmark part `{s}`: expected wm, enc or iql"))
+    }
+}
+
 /// What [`learning_bench`] times, and how.
 #[derive(Clone, Debug)]
 pub struct BenchOptions {
@@ -720,7 +743,7 @@ impl BenchOptions {
         Self {
             steps,
             threads,
-            parts: vec![BenchPart::Wm, BenchPart::Enc, BenchPart::Iql],
+            parts: BenchPart::ALL.to_vec(),
             wait_for_quiet: true,
         }
     }
@@ -736,6 +759,17 @@ pub fn learning_bench(o: &BenchOptions) -> Result<serde_json::Value, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bench_parts_parse_by_name() {
+        for p in BenchPart::ALL {
+            assert_eq!(p.name().parse::<BenchPart>(), Ok(p));
+        }
+        assert!("gpu"
+            .parse::<BenchPart>()
+            .unwrap_err()
+            .contains("wm, enc or iql"));
+    }
 
     #[test]
     fn flop_counts_equal_the_torch_scripts() {

@@ -301,6 +301,26 @@ fn a_stopped_iql_run_resumes_to_the_same_bytes() {
         v["iql"]["wall_s"] = serde_json::Value::Null;
         v
     };
+    // Trains `seed` into `dir` and stops it (a panic) at IQL update `at`.
+    let stop_at = |at: usize, seed: u64, dir: &std::path::Path| {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let mut stop = |p: &crate::reactive::Progress| {
+                if p.phase == "iql" && p.step == at {
+                    panic!("stopped")
+                }
+            };
+            train_reactive(data(), Modality::Vt, seed, &cfg, dir, 1, &mut stop)
+        }))
+    };
+    // Trains `seed` into `dir` to the end, returning its log lines.
+    let logs_of = |seed: u64, dir: &std::path::Path| {
+        let mut logs = Vec::new();
+        train_reactive(data(), Modality::Vt, seed, &cfg, dir, 1, &mut |p| {
+            logs.extend(p.log.clone())
+        })
+        .unwrap();
+        logs
+    };
     let whole = tmp("resume-whole");
     let s = train_reactive(data(), Modality::Vt, 3, &cfg, &whole, 1, &mut |_| {}).unwrap();
     let (want, want_side) = (files(&s.iql_dir), without_times(&s.iql_dir));
@@ -311,14 +331,7 @@ fn a_stopped_iql_run_resumes_to_the_same_bytes() {
 
     // Stopped after IQL update 8: the checkpoint of update 6 is on disk.
     let out = tmp("resume-stopped");
-    let stopped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let mut stop = |p: &crate::reactive::Progress| {
-            if p.phase == "iql" && p.step == 8 {
-                panic!("stopped")
-            }
-        };
-        train_reactive(data(), Modality::Vt, 3, &cfg, &out, 1, &mut stop)
-    }));
+    let stopped = stop_at(8, 3, &out);
     assert!(stopped.is_err());
     let ck = out.join(".partial/iql-vt-s3");
     let state: serde_json::Value =
@@ -345,21 +358,10 @@ fn a_stopped_iql_run_resumes_to_the_same_bytes() {
 
     // Another run's checkpoint (here: another seed's key) is refused, and the run starts over.
     let other = tmp("resume-other");
-    let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let mut stop = |p: &crate::reactive::Progress| {
-            if p.phase == "iql" && p.step == 4 {
-                panic!("stopped")
-            }
-        };
-        train_reactive(data(), Modality::Vt, 3, &cfg, &other, 1, &mut stop)
-    }));
+    let _ = stop_at(4, 3, &other);
     let moved = other.join(".partial/iql-vt-s4");
     std::fs::rename(other.join(".partial/iql-vt-s3"), &moved).unwrap();
-    let mut logs = Vec::new();
-    train_reactive(data(), Modality::Vt, 4, &cfg, &other, 1, &mut |p| {
-        logs.extend(p.log.clone())
-    })
-    .unwrap();
+    let logs = logs_of(4, &other);
     assert!(
         logs.iter()
             .any(|l| l.contains("not used: it is of another run")),
@@ -367,14 +369,7 @@ fn a_stopped_iql_run_resumes_to_the_same_bytes() {
     );
     // A checkpoint of another kernel level is refused too: its sums differ.
     let level = tmp("resume-level");
-    let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let mut stop = |p: &crate::reactive::Progress| {
-            if p.phase == "iql" && p.step == 4 {
-                panic!("stopped")
-            }
-        };
-        train_reactive(data(), Modality::Vt, 5, &cfg, &level, 1, &mut stop)
-    }));
+    let _ = stop_at(4, 5, &level);
     let state = level.join(".partial/iql-vt-s5/state.json");
     let mut doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&state).unwrap()).unwrap();
@@ -382,11 +377,7 @@ fn a_stopped_iql_run_resumes_to_the_same_bytes() {
     assert_eq!(doc["key"]["simd"], here, "the key names the kernel level");
     doc["key"]["simd"] = serde_json::json!(if here == "avx2" { "avx512" } else { "avx2" });
     std::fs::write(&state, doc.to_string()).unwrap();
-    let mut logs = Vec::new();
-    train_reactive(data(), Modality::Vt, 5, &cfg, &level, 1, &mut |p| {
-        logs.extend(p.log.clone())
-    })
-    .unwrap();
+    let logs = logs_of(5, &level);
     assert!(
         logs.iter()
             .any(|l| l.contains("not used: it is of another run")),
