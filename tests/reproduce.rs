@@ -201,5 +201,65 @@ fn smoke_preset_runs_every_stage_and_tables_follow_the_records() {
         std::fs::read(&ckpt).unwrap() == bytes,
         "retraining is deterministic"
     );
+
+    // A stage log from before recordings were logged by content (hash scheme 1: every file
+    // by its bytes, no input names) is upgraded in place: every stage is reused and the log
+    // becomes the one this build writes.
+    let log_path = out.join("stages.json");
+    let current: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&log_path).unwrap()).unwrap();
+    std::fs::write(&log_path, first_scheme(&out, &current)).unwrap();
+    let (_, log4) = reproduce(&out);
+    assert_eq!(log4.matches("finished earlier").count(), 8, "{log4}");
+    let upgraded: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&log_path).unwrap()).unwrap();
+    assert_eq!(upgraded["stages"], current["stages"]);
+    assert_eq!(upgraded["hashes"], current["hashes"]);
+    assert!(upgraded.get("converted").is_none(), "{upgraded}");
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `stages.json` as hash scheme 1 wrote it: recordings by their file hash, each stage's
+/// inputs digest over those, no `inputs` names, no `hashes`.
+fn first_scheme(out: &Path, log: &serde_json::Value) -> String {
+    let mut old = log.clone();
+    old.as_object_mut().unwrap().remove("hashes");
+    let stages = old["stages"].as_array_mut().unwrap();
+    for s in stages.iter_mut() {
+        for f in s["outputs"].as_array_mut().unwrap() {
+            let path = f["path"].as_str().unwrap().to_string();
+            if path.ends_with(".mcap") {
+                f["sha256"] = vtlift_files::sha256_file(out.join(path)).unwrap().into();
+            }
+        }
+    }
+    let outputs: Vec<(String, Vec<(String, String)>)> = stages
+        .iter()
+        .map(|s| {
+            let files = s["outputs"].as_array().unwrap().iter();
+            let files = files.map(|f| {
+                (
+                    f["path"].as_str().unwrap().into(),
+                    f["sha256"].as_str().unwrap().into(),
+                )
+            });
+            (s["name"].as_str().unwrap().into(), files.collect())
+        })
+        .collect();
+    for s in stages.iter_mut() {
+        let mut text = String::new();
+        for n in s["inputs"].as_array().expect("a scheme 2 log names inputs") {
+            let n = n.as_str().unwrap();
+            let files = outputs
+                .iter()
+                .find(|(m, _)| m == n)
+                .map(|(_, f)| f.as_slice());
+            for (p, h) in files.unwrap_or(&[]) {
+                text += &format!("{n}\t{p}\t{h}\n");
+            }
+        }
+        s["inputs_sha256"] = vtlift_files::sha256_hex(text.as_bytes()).into();
+        s.as_object_mut().unwrap().remove("inputs");
+    }
+    serde_json::to_string_pretty(&old).unwrap()
 }

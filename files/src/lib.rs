@@ -1,7 +1,7 @@
 //! vtlift's file infrastructure, one implementation each:
 //! * [`write_atomic`]: a reader sees the old file or the new one, never a partial file;
-//! * [`sha256_hex`] / [`sha256_file`]: content hashes for provenance (checkpoints,
-//!   conditions, physics parameters);
+//! * [`sha256_hex`] / [`sha256_file`] / [`Sha256`]: content hashes for provenance
+//!   (checkpoints, conditions, physics parameters, recordings);
 //! * [`check_output_dir`]: an output folder is creatable and writable, checked before any
 //!   long work starts;
 //! * [`resolve_inside`]: a path read from a sidecar stays inside its folder.
@@ -85,13 +85,37 @@ pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<()> {
 
 /// Lowercase hex SHA-256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::{Digest, Sha256};
-    let digest = Sha256::digest(bytes);
-    let mut s = String::with_capacity(64);
-    for b in digest {
-        s.push_str(&format!("{b:02x}"));
+    let mut h = Sha256::default();
+    h.update(bytes);
+    h.finish()
+}
+
+/// An SHA-256 fed in pieces (a digest over many parts without one buffer of them all).
+#[derive(Default)]
+pub struct Sha256(sha2::Sha256);
+
+impl Sha256 {
+    /// Feeds `bytes`.
+    pub fn update(&mut self, bytes: &[u8]) {
+        sha2::Digest::update(&mut self.0, bytes);
     }
-    s
+
+    /// Feeds `bytes` preceded by their length (as 8 little-endian bytes), so that a sequence
+    /// of parts cannot hash like another sequence with the same concatenation.
+    pub fn part(&mut self, bytes: &[u8]) {
+        self.update(&(bytes.len() as u64).to_le_bytes());
+        self.update(bytes);
+    }
+
+    /// The lowercase hex digest.
+    pub fn finish(self) -> String {
+        let digest = sha2::Digest::finalize(self.0);
+        let mut s = String::with_capacity(64);
+        for b in digest {
+            s.push_str(&format!("{b:02x}"));
+        }
+        s
+    }
 }
 
 /// Lowercase hex SHA-256 of the file at `path`.

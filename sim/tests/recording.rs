@@ -584,3 +584,49 @@ fn the_foxglove_layout_shows_fields_a_recording_has() {
     }
     assert!(checked >= 12, "only {checked} paths checked");
 }
+
+#[test]
+fn the_content_hash_leaves_out_the_program_and_nothing_recorded() {
+    use vtlift_sim::provenance::{PolicySource, Provenance};
+    let d = dir("content");
+    let mut t = unrendered();
+    let cond = t.condition.clone();
+    let prov = Provenance::new(PolicySource::fixed("ffb"), &cond, "rapier", "physics");
+    let write = |t: &Trajectory, name: &str| {
+        let p = d.join(name);
+        record::write_mcap(t, &p).unwrap();
+        (
+            vtlift_files::sha256_file(&p).unwrap(),
+            record::content_sha256(&p).unwrap(),
+        )
+    };
+    t.provenance = Some(Provenance {
+        program: "vtlift 0.1.0 (git 0123456789ab)".into(),
+        ..prov.clone()
+    });
+    let (file_a, content_a) = write(&t, "a.mcap");
+    // Another build of the same behaviour: the file differs, its content hash does not.
+    t.provenance = Some(Provenance {
+        program: "vtlift 0.1.0 (git ba9876543210-dirty)".into(),
+        ..prov.clone()
+    });
+    let (file_b, content_b) = write(&t, "b.mcap");
+    assert_ne!(file_a, file_b, "the program is in the file");
+    assert_eq!(
+        content_a, content_b,
+        "the program is not in the content hash"
+    );
+    // Anything recorded changes it: one substep force, the seed in the provenance key.
+    let mut force = t.clone();
+    force.substeps[70][3].tactile[0] += 1e-9;
+    assert_ne!(write(&force, "c.mcap").1, content_a);
+    let mut seed = t.clone();
+    seed.provenance.as_mut().unwrap().seed += 1;
+    assert_ne!(write(&seed, "d.mcap").1, content_a);
+    // And it is a reader like the others: a damaged file is an error, not a hash.
+    let bytes = std::fs::read(d.join("a.mcap")).unwrap();
+    std::fs::write(d.join("cut.mcap"), &bytes[..bytes.len() / 2]).unwrap();
+    let e = record::content_sha256(&d.join("cut.mcap")).unwrap_err();
+    assert!(matches!(e, RecordError::Truncated { .. }), "{e}");
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -1,5 +1,6 @@
 //! `stages.json`: what ran, for how long, and the hash of every file each stage produced,
 //! so a rerun reuses exactly what is unchanged.
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -27,16 +28,50 @@ pub struct StageLog {
     /// SHA-256 over the logged outputs (path and hash) of the stages it read.
     #[serde(default)]
     pub inputs_sha256: String,
-    /// Every file it produced or reused, relative to the run folder, with its SHA-256.
+    /// The stages it read, in the order they enter `inputs_sha256` (absent in a log
+    /// written before [`HASHES`] 2, until the stage is next reached).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<String>>,
+    /// Every file it produced or reused, relative to the run folder, with its SHA-256 — for
+    /// a recording, of its content ([`vtlift_sim::record::content_sha256`]: the program that
+    /// wrote it left out, so a run carried to another build reuses what that build records
+    /// alike).
     #[serde(default)]
     pub outputs: Vec<FileHash>,
 }
 
+/// How `stages.json` hashes files: 1 — every file by its bytes; 2 — recordings by their
+/// content ([`logged_hash`]), everything else by its bytes.
+pub const HASHES: u32 = 2;
+
+/// The hash scheme of a log that names none: the first.
+fn first_hashes() -> u32 {
+    1
+}
+
+/// The logged hash of the file `path`: a recording's content hash, else its bytes' SHA-256.
+pub(crate) fn logged_hash(path: &Path) -> Result<String, PipelineError> {
+    if path.extension().is_some_and(|e| e == "mcap") {
+        Ok(vtlift_sim::record::content_sha256(path)?)
+    } else {
+        Ok(vtlift_files::sha256_file(path)?)
+    }
+}
+
 /// The whole `stages.json`.
-#[derive(Default, Serialize, Deserialize)]
+#[derive(Serialize, Deserialize)]
 pub struct StagesFile {
     /// The preset that made the folder.
     pub preset: String,
+    /// Its hash scheme ([`HASHES`]).
+    #[serde(default = "first_hashes")]
+    pub hashes: u32,
+    /// Recordings whose logged hash was converted from scheme 1 (path → the file hash they
+    /// were logged with), verified against the file at the conversion: a stage log not yet
+    /// reached since then still holds an inputs digest over these. Emptied once every stage
+    /// log names its inputs.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub converted: BTreeMap<String, String>,
     /// Its stages in the order they first ran.
     pub stages: Vec<StageLog>,
     /// Every full run on the folder, in order (stage-only runs are not logged).
@@ -60,6 +95,44 @@ pub struct Sitting {
     pub wall_s: f64,
     /// The stages it ran to completion (reused ones are not listed).
     pub finished: Vec<String>,
+}
+
+impl StagesFile {
+    /// The empty log of a new folder made by `preset`.
+    pub fn new(preset: &str) -> Self {
+        StagesFile {
+            preset: preset.into(),
+            hashes: HASHES,
+            converted: BTreeMap::new(),
+            stages: Vec::new(),
+            sittings: Vec::new(),
+        }
+    }
+
+    /// Brings a log of an older hash scheme to [`HASHES`]: each logged recording in `out`
+    /// whose bytes still hash as logged is logged by its content hash instead (one that
+    /// does not keeps its old hash, so it counts as changed). The inputs digests follow
+    /// when each stage is next reached ([`RunDir::stage`]).
+    pub fn upgrade(&mut self, out: &Path) -> Result<(), PipelineError> {
+        if self.hashes >= HASHES {
+            return Ok(());
+        }
+        for log in &mut self.stages {
+            for f in &mut log.outputs {
+                let path = out.join(&f.path);
+                if !f.path.ends_with(".mcap")
+                    || vtlift_files::sha256_file(&path).ok().as_ref() != Some(&f.sha256)
+                {
+                    continue;
+                }
+                let content = logged_hash(&path)?;
+                self.converted
+                    .insert(f.path.clone(), std::mem::replace(&mut f.sha256, content));
+            }
+        }
+        self.hashes = HASHES;
+        Ok(())
+    }
 }
 
 impl Sitting {
@@ -152,21 +225,60 @@ impl RunDir {
 
     /// SHA-256 over the logged outputs of the stages `names` (each finished by now).
     fn inputs_digest(&self, names: &[&str]) -> String {
+        self.digest_with(names, |f| &f.sha256)
+    }
+
+    /// [`RunDir::inputs_digest`] as a log of hash scheme 1 computed it (converted
+    /// recordings by their old file hashes).
+    fn first_scheme_digest(&self, names: &[&str]) -> String {
+        let converted = &self.stages.converted;
+        self.digest_with(names, |f| converted.get(&f.path).unwrap_or(&f.sha256))
+    }
+
+    fn digest_with<'a>(
+        &'a self,
+        names: &[&str],
+        hash: impl Fn(&'a FileHash) -> &'a String,
+    ) -> String {
         let mut text = String::new();
         for n in names {
             for f in self.log(n).map(|l| l.outputs.as_slice()).unwrap_or(&[]) {
-                text += &format!("{n}\t{}\t{}\n", f.path, f.sha256);
+                text += &format!("{n}\t{}\t{}\n", f.path, hash(f));
             }
         }
         vtlift_files::sha256_hex(text.as_bytes())
+    }
+
+    /// A stage log from before hash scheme 2 meets its inputs again: if its digest is the
+    /// one scheme 1 gives for them, it is the same inputs, now digested by scheme 2. Either
+    /// way the log names its inputs from now on.
+    fn name_inputs(&mut self, name: &str, inputs: &[&str], digest: &str) {
+        let Some(i) = self.stages.stages.iter().position(|s| s.name == name) else {
+            return;
+        };
+        if self.stages.stages[i].inputs.is_some() {
+            return;
+        }
+        let same = self.stages.stages[i].inputs_sha256 == self.first_scheme_digest(inputs);
+        let log = &mut self.stages.stages[i];
+        if same {
+            log.inputs_sha256 = digest.to_string();
+        }
+        log.inputs = Some(inputs.iter().map(|s| s.to_string()).collect());
+        if self.stages.stages.iter().all(|s| s.inputs.is_some()) {
+            self.stages.converted.clear();
+        }
     }
 
     /// Why the logged outputs `files` no longer hold (`None`: all present with their hashes).
     fn changed(&self, files: &[FileHash]) -> Option<String> {
         for f in files {
             let p = self.out.join(&f.path);
-            match vtlift_files::sha256_file(&p) {
-                Err(_) => return Some(format!("{} is missing", f.path)),
+            if !p.is_file() {
+                return Some(format!("{} is missing", f.path));
+            }
+            match logged_hash(&p) {
+                Err(e) => return Some(format!("{} is unreadable ({e})", f.path)),
                 Ok(h) if h != f.sha256 => return Some(format!("{} has changed", f.path)),
                 Ok(_) => {}
             }
@@ -257,7 +369,7 @@ impl RunDir {
     fn hash(&self, f: &Path) -> Result<FileHash, PipelineError> {
         Ok(FileHash {
             path: self.rel(f),
-            sha256: vtlift_files::sha256_file(f)?,
+            sha256: logged_hash(f)?,
         })
     }
 
@@ -307,6 +419,7 @@ impl RunDir {
             return Ok(());
         }
         let digest = self.inputs_digest(inputs);
+        self.name_inputs(name, inputs, &digest);
         let why = match self.log(name) {
             None => None,
             Some(l) if l.inputs_sha256 != digest => {
@@ -338,6 +451,7 @@ impl RunDir {
                 reused: 0,
                 complete: false,
                 inputs_sha256: digest,
+                inputs: Some(inputs.iter().map(|s| s.to_string()).collect()),
                 outputs: Vec::new(),
             });
         }

@@ -12,8 +12,9 @@
 //! labelled synthetic bank), `forecast/` (Table 2), `stages.json` (what ran, for how long),
 //! `summary.md` and `report/`.
 //!
-//! Reuse: `stages.json` logs, per stage, the SHA-256 of every file it produced and of the
-//! outputs of the stages it read. A stage is skipped only when it is logged complete, its
+//! Reuse: `stages.json` logs, per stage, the SHA-256 of every file it produced (of a
+//! recording, its content: the program that wrote it is left out, so a run carried to
+//! another build reuses what records alike) and of the outputs of the stages it read. A stage is skipped only when it is logged complete, its
 //! inputs are unchanged and every logged file is on disk with its hash; a model directory is
 //! reused only when its files are the logged ones (a deleted or edited model is trained
 //! again; a killed run keeps the models it finished). Episodes and recordings are reused by
@@ -41,7 +42,7 @@ mod log;
 mod summary;
 
 use log::{entries, files_with, Counts, RunDir};
-pub use log::{Sitting, StageLog, StagesFile};
+pub use log::{Sitting, StageLog, StagesFile, HASHES};
 pub use summary::not_evidence;
 
 /// Any error of a stage's body, kept with its chain.
@@ -66,6 +67,9 @@ pub enum PipelineError {
     /// Writing the stage log, the summary or the tables failed.
     #[error(transparent)]
     File(#[from] vtlift_files::FileError),
+    /// A recording to be logged could not be read.
+    #[error(transparent)]
+    Record(#[from] vtlift_sim::record::RecordError),
 }
 
 /// What `vtlift reproduce --preset` runs.
@@ -324,13 +328,10 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
     let out = &opts.out;
     std::fs::create_dir_all(out)
         .map_err(|e| PipelineError::Setup(format!("creating {}: {e}", out.display())))?;
-    let stages: StagesFile = if out.join("stages.json").exists() {
+    let mut stages: StagesFile = if out.join("stages.json").exists() {
         read_stages(out)?
     } else {
-        StagesFile {
-            preset: plan.preset.name().into(),
-            ..Default::default()
-        }
+        StagesFile::new(plan.preset.name())
     };
     if stages.preset != plan.preset.name() {
         return Err(PipelineError::Setup(format!(
@@ -339,6 +340,9 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
             stages.preset,
             plan.preset
         )));
+    }
+    if opts.only.is_none() {
+        stages.upgrade(out)?;
     }
     let t_all = Instant::now();
     let mut ctx = RunDir {

@@ -79,7 +79,7 @@ pub const OBSERVATION_PERIOD_NS: u64 = 50_000_000;
 /// Duration of one physics substep (ns): 2 ms.
 pub const SUBSTEP_PERIOD_NS: u64 = 2_000_000;
 
-pub use read::{read_mcap, validate};
+pub use read::{content_sha256, read_mcap, validate};
 pub use write::{write_mcap, write_mcap_into};
 
 /// What went wrong writing or reading a recording; every variant names the file.

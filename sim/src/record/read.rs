@@ -34,6 +34,91 @@ pub fn validate(path: &Path) -> Result<RecordingSummary> {
     decode(&bytes, path, false).map(|(_, summary)| summary)
 }
 
+/// A recording's identity for reuse (what `stages.json` logs for it): SHA-256 over what it
+/// records — its channels and schemas, its metadata with the provenance reduced to its
+/// [`key`](crate::provenance::Provenance::key), and every message (channel, sequence, times,
+/// bytes) in file order. The program that wrote it and the MCAP library named in its header
+/// are informational and left out, so the same episode recorded by another build of the same
+/// behaviour hashes alike; any change to what was recorded changes the hash. Reads the file
+/// with every CRC checked, without decoding the messages.
+pub fn content_sha256(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    check_framing(&bytes, path)?;
+    let summary = mcap::Summary::read(&bytes)
+        .map_err(|e| mcap_error(path, e))?
+        .ok_or_else(|| RecordError::Corrupt {
+            path: path.to_path_buf(),
+            detail: "no summary section (not written by the vtlift recorder)".into(),
+        })?;
+    let mut h = vtlift_files::Sha256::default();
+    let mut channels: Vec<_> = summary.channels.values().collect();
+    channels.sort_by_key(|c| c.id);
+    for c in channels {
+        h.part(&c.id.to_le_bytes());
+        h.part(c.topic.as_bytes());
+        h.part(c.message_encoding.as_bytes());
+        for (k, v) in &c.metadata {
+            h.part(k.as_bytes());
+            h.part(v.as_bytes());
+        }
+        if let Some(schema) = &c.schema {
+            h.part(schema.name.as_bytes());
+            h.part(schema.encoding.as_bytes());
+            h.part(&schema.data);
+        }
+    }
+    for index in &summary.metadata_indexes {
+        let m = mcap::read::metadata(&bytes, index).map_err(|e| mcap_error(path, e))?;
+        h.part(m.name.as_bytes());
+        for (k, v) in &m.metadata {
+            h.part(k.as_bytes());
+            if k == "provenance" {
+                let p: crate::provenance::Provenance =
+                    json::from_slice(v.as_bytes()).map_err(|detail| {
+                        RecordError::MalformedMetadata {
+                            path: path.to_path_buf(),
+                            name: format!("{}.provenance", m.name),
+                            detail,
+                        }
+                    })?;
+                h.part(
+                    serde_json::to_string(&p.key())
+                        .expect("provenance serialises")
+                        .as_bytes(),
+                );
+            } else {
+                h.part(v.as_bytes());
+            }
+        }
+    }
+    for message in mcap::io::MessageReader::new_with_options(
+        std::io::Cursor::new(&bytes),
+        reader_options(bytes.len()),
+    ) {
+        let m = message.map_err(|e| mcap_error(path, e))?;
+        h.part(&m.channel.id.to_le_bytes());
+        h.part(&m.sequence.to_le_bytes());
+        h.part(&m.log_time.to_le_bytes());
+        h.part(&m.publish_time.to_le_bytes());
+        h.part(&m.data);
+    }
+    Ok(h.finish())
+}
+
+/// Every check the streaming reader can make: chunk, data and summary CRCs, nothing after
+/// the end magic, no record longer than the file.
+fn reader_options(len: usize) -> LinearReaderOptions {
+    LinearReaderOptions::default()
+        .with_prevalidate_chunk_crcs(true)
+        .with_validate_data_section_crc(true)
+        .with_validate_summary_section_crc(true)
+        .with_check_finishes_after_end_magic(true)
+        .with_record_length_limit(len)
+}
+
 /// Footer record: opcode, length and three fields (bytes).
 const FOOTER_RECORD_LEN: usize = 1 + 8 + 8 + 8 + 4;
 const MAGIC: &[u8] = mcap::MAGIC;
@@ -386,13 +471,10 @@ fn decode(bytes: &[u8], path: &Path, keep_images: bool) -> Result<(Trajectory, R
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     let mut per_channel: BTreeMap<u16, u64> = BTreeMap::new();
     let (mut first, mut last) = (u64::MAX, 0u64);
-    let options = LinearReaderOptions::default()
-        .with_prevalidate_chunk_crcs(true)
-        .with_validate_data_section_crc(true)
-        .with_validate_summary_section_crc(true)
-        .with_check_finishes_after_end_magic(true)
-        .with_record_length_limit(bytes.len());
-    for message in mcap::io::MessageReader::new_with_options(std::io::Cursor::new(bytes), options) {
+    for message in mcap::io::MessageReader::new_with_options(
+        std::io::Cursor::new(bytes),
+        reader_options(bytes.len()),
+    ) {
         let m = message.map_err(|e| mcap_error(path, e))?;
         let topic = m.channel.topic.as_str();
         topics.insert(topic.to_string());
