@@ -1,13 +1,16 @@
 //! The command line's drawing of progress: the libraries send events
 //! ([`vtlift_eval::progress::Event`]; the learners' own progress types are adapted in
 //! `vtlift_eval::pipeline::learn`) and this module is the only place that draws bars.
+use std::io::IsTerminal;
 use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use vtlift_eval::progress::{Event, Progress};
 
 /// Draws a library's events as one bar at a time on stderr; with `quiet`, no bars, and the
-/// lines worth keeping ([`Event::Line`]) go to stderr as plain lines.
+/// lines worth keeping ([`Event::Line`]) go to stderr as plain lines. When stderr is not a
+/// terminal (a log file, a Slurm job's output) the bars become [`log_lines`].
 pub fn bars(quiet: bool) -> Progress {
     if quiet {
         return Progress::new(|e| {
@@ -15,6 +18,9 @@ pub fn bars(quiet: bool) -> Progress {
                 eprintln!("{l}")
             }
         });
+    }
+    if !std::io::stderr().is_terminal() {
+        return log_lines(LOG_EVERY);
     }
     let current: Mutex<Option<ProgressBar>> = Mutex::new(None);
     Progress::new(move |e| {
@@ -79,4 +85,128 @@ fn new_bar(label: &str, unit: &str, total: usize) -> ProgressBar {
         .progress_chars("=> "),
     );
     b
+}
+
+/// How often [`log_lines`] reports a loop that is still running.
+const LOG_EVERY: Duration = Duration::from_secs(60);
+
+/// A loop being reported as lines.
+struct Logged {
+    label: String,
+    unit: String,
+    total: usize,
+    done: usize,
+    status: String,
+    started: Instant,
+    last: Instant,
+}
+
+impl Logged {
+    /// `label: 3/10 units, 1m 20s elapsed, ETA 3m 06s (status)`.
+    fn line(&self) -> String {
+        let elapsed = self.started.elapsed();
+        let mut l = format!("{}: ", self.label);
+        if self.total > 0 {
+            l += &format!("{}/{}", self.done, self.total);
+            if !self.unit.is_empty() {
+                l += &format!(" {}", self.unit);
+            }
+            l += &format!(", {} elapsed", clock(elapsed));
+            if self.done > 0 && self.done < self.total {
+                let left = elapsed.mul_f64((self.total - self.done) as f64 / self.done as f64);
+                l += &format!(", ETA {}", clock(left));
+            }
+        } else {
+            l += &format!("{} elapsed", clock(elapsed));
+        }
+        if !self.status.is_empty() {
+            l += &format!(" ({})", self.status);
+        }
+        l
+    }
+}
+
+/// `1h 02m 03s`, `2m 03s`, `3s`.
+fn clock(d: Duration) -> String {
+    let s = d.as_secs();
+    match (s / 3600, s / 60 % 60, s % 60) {
+        (0, 0, s) => format!("{s}s"),
+        (0, m, s) => format!("{m}m {s:02}s"),
+        (h, m, s) => format!("{h}h {m:02}m {s:02}s"),
+    }
+}
+
+/// Progress for a log rather than a terminal: a line when a loop starts, then one whenever
+/// `every` has passed since the last (at the next event), and one when it ends; the lines
+/// worth keeping as they come.
+pub fn log_lines(every: Duration) -> Progress {
+    let current: Mutex<Option<Logged>> = Mutex::new(None);
+    Progress::new(move |e| {
+        let mut cur = current.lock().unwrap_or_else(|p| p.into_inner());
+        match e {
+            Event::Start { label, unit, total } => {
+                let now = Instant::now();
+                let l = Logged {
+                    label: label.into(),
+                    unit: unit.into(),
+                    total,
+                    done: 0,
+                    status: String::new(),
+                    started: now,
+                    last: now,
+                };
+                eprintln!("{}", l.line());
+                *cur = Some(l);
+            }
+            Event::Advance(_) | Event::Status(_) => {
+                if let Some(l) = cur.as_mut() {
+                    match e {
+                        Event::Advance(n) => l.done += n,
+                        Event::Status(s) => l.status = s.to_string(),
+                        _ => {}
+                    }
+                    if l.last.elapsed() >= every {
+                        l.last = Instant::now();
+                        eprintln!("{}", l.line());
+                    }
+                }
+            }
+            Event::Line(text) => eprintln!("{text}"),
+            Event::Finish => {
+                if let Some(l) = cur.take() {
+                    eprintln!("{}", l.line());
+                }
+            }
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_lines_count_elapsed_and_eta() {
+        let t0 = Instant::now() - Duration::from_secs(100);
+        let mut l = Logged {
+            label: "IQL v-s1".into(),
+            unit: "updates".into(),
+            total: 10_000,
+            done: 2_500,
+            status: "loss 0.12".into(),
+            started: t0,
+            last: t0,
+        };
+        let line = l.line();
+        assert!(
+            line.starts_with("IQL v-s1: 2500/10000 updates, 1m 40s elapsed, ETA 5m 0"),
+            "{line}"
+        );
+        assert!(line.ends_with(" (loss 0.12)"), "{line}");
+        l.total = 0;
+        l.status.clear();
+        assert_eq!(l.line(), "IQL v-s1: 1m 40s elapsed");
+        assert_eq!(clock(Duration::from_secs(3723)), "1h 02m 03s");
+        assert_eq!(clock(Duration::from_secs(7)), "7s");
+    }
 }

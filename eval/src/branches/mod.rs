@@ -34,8 +34,8 @@ pub use evaluate::{evaluate, PredictorScores};
 pub use execute::{execute_all, BranchData, BranchState, ExecConfig, ExecutedBranch};
 pub use models::world_model_predictors;
 pub use predictor::{
-    persistence_predictors, ActionSequence, BranchContext, BranchPredictor, Forecast, WmModality,
-    WmRollout, WorldModelForecaster, WorldModelPredictor,
+    persistence_predictors, ActionSequence, BranchContext, BranchPredictor, Forecast, Persistence,
+    WmModality, WmRollout, WorldModelForecaster, WorldModelPredictor,
 };
 pub use summary::{summarise_run, Summary};
 

@@ -88,110 +88,87 @@ pub trait BranchPredictor: Send + Sync {
     ) -> Result<Vec<Forecast>, String>;
 }
 
-/// Holds the measured current normals (obs\[t\] tactile channels 0, 3) as every future
-/// interval peak and endpoint normal: the study's primary force persistence. No height.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct CurrentNormalPersistence;
+/// The study's persistence baselines: each holds one measured quantity of the pre-branch
+/// state as its forecast of every candidate sequence (no action sensitivity).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Persistence {
+    /// The current normals (obs\[t\] tactile channels 0, 3) as every future interval peak
+    /// and endpoint normal: the study's primary force persistence. No height.
+    CurrentNormal,
+    /// The measured previous interval peak (obs\[t\]'s substep normal peak) as every future
+    /// interval peak, the current normals as endpoint normals. No height.
+    PreviousPeak,
+    /// The true pre-branch box height (privileged): an intentionally favourable height
+    /// reference. No forces.
+    PrivilegedHeight,
+}
 
-impl BranchPredictor for CurrentNormalPersistence {
-    fn name(&self) -> String {
-        "current-normal-persistence".into()
-    }
-    fn group(&self) -> String {
-        "Current-normal persistence".into()
-    }
-    fn privileged(&self) -> bool {
-        false
-    }
-    fn predict(
-        &self,
-        ctx: &BranchContext<'_>,
-        sequences: &[ActionSequence],
-    ) -> Result<Vec<Forecast>, String> {
+impl Persistence {
+    /// The three, in reporting order.
+    pub const ALL: [Persistence; 3] = [
+        Persistence::CurrentNormal,
+        Persistence::PreviousPeak,
+        Persistence::PrivilegedHeight,
+    ];
+
+    /// The one forecast it makes for every sequence from `ctx`.
+    fn forecast(self, ctx: &BranchContext<'_>) -> Forecast {
         let n = ctx.current_normals();
-        Ok(sequences
-            .iter()
-            .map(|_| Forecast {
+        match self {
+            Persistence::CurrentNormal => Forecast {
                 peak: Some([n; BRANCH_STEPS]),
                 normals: Some([n; BRANCH_STEPS]),
                 height: None,
-            })
-            .collect())
-    }
-}
-
-/// Holds the measured previous interval peak (obs\[t\]'s substep normal peak) as every
-/// future interval peak, and the current normals as endpoint normals. No height.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct PreviousPeakPersistence;
-
-impl BranchPredictor for PreviousPeakPersistence {
-    fn name(&self) -> String {
-        "previous-peak-persistence".into()
-    }
-    fn group(&self) -> String {
-        "Previous-peak persistence".into()
-    }
-    fn privileged(&self) -> bool {
-        false
-    }
-    fn predict(
-        &self,
-        ctx: &BranchContext<'_>,
-        sequences: &[ActionSequence],
-    ) -> Result<Vec<Forecast>, String> {
-        let p = ctx.previous_peak;
-        let n = ctx.current_normals();
-        Ok(sequences
-            .iter()
-            .map(|_| Forecast {
-                peak: Some([p; BRANCH_STEPS]),
+            },
+            Persistence::PreviousPeak => Forecast {
+                peak: Some([ctx.previous_peak; BRANCH_STEPS]),
                 normals: Some([n; BRANCH_STEPS]),
                 height: None,
-            })
-            .collect())
+            },
+            Persistence::PrivilegedHeight => Forecast {
+                peak: None,
+                normals: None,
+                height: Some([ctx.privileged.height_m; BRANCH_STEPS]),
+            },
+        }
     }
 }
 
-/// Holds the true pre-branch box height (privileged): an intentionally favourable height
-/// reference without any action sensitivity. No forces.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct PrivilegedHeightPersistence;
-
-impl BranchPredictor for PrivilegedHeightPersistence {
+impl BranchPredictor for Persistence {
     fn name(&self) -> String {
-        "privileged-height-persistence".into()
+        match self {
+            Persistence::CurrentNormal => "current-normal-persistence",
+            Persistence::PreviousPeak => "previous-peak-persistence",
+            Persistence::PrivilegedHeight => "privileged-height-persistence",
+        }
+        .into()
     }
     fn group(&self) -> String {
-        "Privileged height persistence".into()
+        match self {
+            Persistence::CurrentNormal => "Current-normal persistence",
+            Persistence::PreviousPeak => "Previous-peak persistence",
+            Persistence::PrivilegedHeight => "Privileged height persistence",
+        }
+        .into()
     }
     fn privileged(&self) -> bool {
-        true
+        *self == Persistence::PrivilegedHeight
     }
     fn predict(
         &self,
         ctx: &BranchContext<'_>,
         sequences: &[ActionSequence],
     ) -> Result<Vec<Forecast>, String> {
-        let h = ctx.privileged.height_m;
-        Ok(sequences
-            .iter()
-            .map(|_| Forecast {
-                peak: None,
-                normals: None,
-                height: Some([h; BRANCH_STEPS]),
-            })
-            .collect())
+        Ok(vec![self.forecast(ctx); sequences.len()])
     }
 }
 
 /// The three persistence baselines, in reporting order.
 pub fn persistence_predictors() -> Vec<Arc<dyn BranchPredictor>> {
-    vec![
-        Arc::new(CurrentNormalPersistence),
-        Arc::new(PreviousPeakPersistence),
-        Arc::new(PrivilegedHeightPersistence),
-    ]
+    Persistence::ALL
+        .into_iter()
+        .map(|p| Arc::new(p) as Arc<dyn BranchPredictor>)
+        .collect()
 }
 
 /// Input modality of a world model.
