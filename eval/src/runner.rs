@@ -36,13 +36,8 @@ pub enum RunError {
     #[error("could not build the simulator: {0}")]
     Sim(String),
     /// A method's policy could not be built (e.g. its checkpoint failed to load).
-    #[error("could not build the policy of `{method}`: {message}")]
-    Policy {
-        /// Method.
-        method: String,
-        /// Cause.
-        message: String,
-    },
+    #[error("could not build the policy: {0}")]
+    Policy(#[from] crate::methods::MethodError),
     /// A file could not be written or read.
     #[error("{path}: {message}")]
     Io {
@@ -442,13 +437,7 @@ pub fn run_method(
     extra: &BTreeMap<String, String>,
     tactile_filter: Option<&mut dyn TactileFilter>,
 ) -> Result<EpisodeRecord, RunError> {
-    let mut policy = m.policy().map_err(|e| RunError::Policy {
-        method: m.name.clone(),
-        message: match e {
-            crate::methods::MethodError::Load { reason, .. } => reason,
-            e => e.to_string(),
-        },
-    })?;
+    let mut policy = m.policy()?;
     let ep = run_episode(
         env,
         policy.as_mut(),

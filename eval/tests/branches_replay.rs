@@ -1,9 +1,13 @@
 //! Prefix replays of the branch diagnostic: independent replays are bit-identical, and a
 //! perturbed replay is stopped with a report naming what differs.
+use std::sync::Arc;
 use vtlift_eval::branches::replay::{
     compare_step, reference_prefix, replay_verified, SimState, REPLAY_TOLERANCE,
 };
-use vtlift_eval::branches::{execute_all, BranchError, ExecConfig, BRANCH_STEPS, CENTRE};
+use vtlift_eval::branches::{
+    evaluate, execute_all, ActionSequence, BranchContext, BranchError, BranchPredictor, ExecConfig,
+    Forecast, PredictError, BRANCH_STEPS, CENTRE,
+};
 use vtlift_sim::backend::BackendKind;
 use vtlift_sim::condition::study_branch_conditions;
 use vtlift_sim::env::{LiftEnv, Observation};
@@ -171,6 +175,33 @@ fn one_condition_one_prefix_executes_nine_branches_deterministically() {
     )
     .unwrap();
     assert_eq!(a.branches, b.branches);
+
+    // A user's predictor that fails is named, with the condition, the prefix and its own
+    // error as the source.
+    struct Failing;
+    impl BranchPredictor for Failing {
+        fn name(&self) -> String {
+            "failing".into()
+        }
+        fn privileged(&self) -> bool {
+            false
+        }
+        fn predict(
+            &self,
+            _: &BranchContext<'_>,
+            _: &[ActionSequence],
+        ) -> Result<Vec<Forecast>, PredictError> {
+            Err(std::io::Error::other("out of model files").into())
+        }
+    }
+    let e = evaluate(&a, &[Arc::new(Failing) as Arc<dyn BranchPredictor>]).unwrap_err();
+    let id = &conds[0].episode_id;
+    assert_eq!(
+        e.to_string(),
+        format!("predictor `failing`: {id} prefix 44: out of model files")
+    );
+    let source = std::error::Error::source(&e).expect("the predictor's error is the source");
+    assert!(source.downcast_ref::<std::io::Error>().is_some());
 }
 
 #[test]

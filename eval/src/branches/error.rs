@@ -64,12 +64,15 @@ pub enum BranchError {
         source: vtlift_sim::SimError,
     },
     /// A predictor failed or returned forecasts of the wrong shape.
-    #[error("predictor `{predictor}`: {message}")]
+    #[error("predictor `{predictor}`: {at}: {source}")]
     Predictor {
         /// Predictor name.
         predictor: String,
+        /// Where: the condition and prefix.
+        at: String,
         /// What went wrong.
-        message: String,
+        #[source]
+        source: super::predictor::PredictError,
     },
     /// A configuration that cannot run.
     #[error("branch configuration: {0}")]

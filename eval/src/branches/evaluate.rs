@@ -1,9 +1,11 @@
 //! Running predictors on the executed branches and scoring them state by state.
 use super::candidates::N_CANDIDATES;
 use super::error::{BranchError, Result};
-use super::execute::BranchData;
+use super::execute::{BranchData, BranchState};
 use super::metrics::{score_state, StateScores};
-use super::predictor::{ActionSequence, BranchContext, BranchPredictor, Forecast, Privileged};
+use super::predictor::{
+    ActionSequence, BranchContext, BranchPredictor, Forecast, PredictError, Privileged,
+};
 use rayon::prelude::*;
 use std::sync::Arc;
 use vtlift_sim::protocol::FORCE_BUDGET_N;
@@ -23,8 +25,8 @@ pub struct PredictorScores {
     pub states: Vec<StateScores>,
 }
 
-fn check_shape(name: &str, f: &Forecast) -> std::result::Result<(), String> {
-    let bad = |q: &str| Err(format!("{name}: non-finite forecast {q}"));
+fn check_shape(f: &Forecast) -> std::result::Result<(), String> {
+    let bad = |q: &str| Err(format!("non-finite forecast {q}"));
     if f.peak
         .is_some_and(|p| !p.iter().flatten().all(|v| v.is_finite()))
     {
@@ -59,9 +61,10 @@ pub fn evaluate(
         .iter()
         .map(|p| {
             let name = p.name();
-            let err = |message: String| BranchError::Predictor {
+            let err = |st: &BranchState, source: PredictError| BranchError::Predictor {
                 predictor: name.clone(),
-                message,
+                at: format!("{} prefix {}", st.condition.episode_id, st.prefix),
+                source,
             };
             let per_state: Vec<(Vec<Forecast>, StateScores)> = data
                 .states
@@ -77,20 +80,13 @@ pub fn evaluate(
                         },
                     };
                     let seqs: Vec<ActionSequence> = st.grid.iter().map(|c| c.sequence()).collect();
-                    let fs = p.predict(&ctx, &seqs).map_err(|m| {
-                        err(format!(
-                            "{} prefix {}: {m}",
-                            st.condition.episode_id, st.prefix
-                        ))
-                    })?;
+                    let fs = p.predict(&ctx, &seqs).map_err(|e| err(st, e))?;
                     if fs.len() != N_CANDIDATES {
-                        return Err(err(format!(
-                            "{} forecasts for {N_CANDIDATES} candidates",
-                            fs.len()
-                        )));
+                        let m = format!("{} forecasts for {N_CANDIDATES} candidates", fs.len());
+                        return Err(err(st, m.into()));
                     }
                     for f in &fs {
-                        check_shape(&st.condition.episode_id, f).map_err(err)?;
+                        check_shape(f).map_err(|m| err(st, m.into()))?;
                     }
                     let scores = score_state(
                         &fs,

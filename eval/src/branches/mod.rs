@@ -35,7 +35,7 @@ pub use execute::{execute_all, BranchData, BranchState, ExecConfig, ExecutedBran
 pub use models::world_model_predictors;
 pub use predictor::{
     persistence_predictors, ActionSequence, BranchContext, BranchPredictor, Forecast, Persistence,
-    WmModality, WmRollout, WorldModelForecaster, WorldModelPredictor,
+    PredictError, WmModality, WmRollout, WorldModelForecaster, WorldModelPredictor,
 };
 pub use summary::{summarise_run, Summary};
 

@@ -8,7 +8,7 @@
 use super::candidates::BRANCH_STEPS;
 use super::error::{BranchError, Result};
 use super::predictor::{
-    ActionSequence, BranchPredictor, WmModality, WmRollout, WorldModelForecaster,
+    ActionSequence, BranchPredictor, PredictError, WmModality, WmRollout, WorldModelForecaster,
     WorldModelPredictor,
 };
 use std::path::Path;
@@ -34,10 +34,10 @@ impl NetForecaster {
     }
 }
 
-fn repeat_rows(t: &Tensor, n: usize) -> std::result::Result<Tensor, String> {
+fn repeat_rows(t: &Tensor, n: usize) -> std::result::Result<Tensor, vtlift_learning::Error> {
     let mut shape = t.shape().to_vec();
     shape[0] = n;
-    Tensor::new(&shape, t.data().repeat(n)).map_err(|e| e.to_string())
+    Tensor::new(&shape, t.data().repeat(n))
 }
 
 impl WorldModelForecaster for NetForecaster {
@@ -57,21 +57,21 @@ impl WorldModelForecaster for NetForecaster {
         &self,
         frames: &[Frame],
         sequences: &[ActionSequence],
-    ) -> std::result::Result<Vec<WmRollout>, String> {
+    ) -> std::result::Result<Vec<WmRollout>, PredictError> {
         let views = frames
             .iter()
             .map(|f| {
                 f.rgb
                     .as_deref()
                     .map(|rgb| (rgb, &f.tactile, &f.proprio))
-                    .ok_or_else(|| "a pre-branch frame has no image".to_string())
+                    .ok_or("a pre-branch frame has no image")
             })
             .collect::<std::result::Result<Vec<_>, _>>()?;
-        let one = stack_frames(&views).map_err(|e| e.to_string())?;
+        let one = stack_frames(&views)?;
         let n = sequences.len();
         let mut shape = one.rgb.shape();
         shape[0] = n;
-        let rgb = ImageBatch::new(shape, one.rgb.data().repeat(n)).map_err(|e| e.to_string())?;
+        let rgb = ImageBatch::new(shape, one.rgb.data().repeat(n))?;
         let (tac, pro) = (repeat_rows(&one.tactile, n)?, repeat_rows(&one.proprio, n)?);
         // Actions time-major [K, B, 7].
         let mut acts = vec![0.0f32; BRANCH_STEPS * n * 7];
@@ -82,16 +82,16 @@ impl WorldModelForecaster for NetForecaster {
                 }
             }
         }
-        let actions = Tensor::new(&[BRANCH_STEPS, n, 7], acts).map_err(|e| e.to_string())?;
-        let f = forecast(&self.wm, &self.ps, (&rgb, &tac, &pro), &actions, Par::Seq)
-            .map_err(|e| e.to_string())?;
+        let actions = Tensor::new(&[BRANCH_STEPS, n, 7], acts)?;
+        let f = forecast(&self.wm, &self.ps, (&rgb, &tac, &pro), &actions, Par::Seq)?;
         if f.steps != BRANCH_STEPS + 1 || f.batch != n {
             return Err(format!(
                 "forecast of {} steps × {} rows, expected {} × {n}",
                 f.steps,
                 f.batch,
                 BRANCH_STEPS + 1
-            ));
+            )
+            .into());
         }
         let force = |step: usize, c: usize, ch: usize| f.force[(step * n + c) * 6 + ch] as f64;
         Ok((0..n)

@@ -66,6 +66,11 @@ impl Forecast {
     }
 }
 
+/// Why a [`BranchPredictor`] or [`WorldModelForecaster`] could not forecast: any error
+/// (an extension point's own type, boxed), reported with the predictor's name, the
+/// condition and the prefix, its source chain kept.
+pub type PredictError = Box<dyn std::error::Error + Send + Sync>;
+
 /// A predictor of executed branches.
 ///
 /// `predict` receives one context and a batch of candidate sequences (the nine of a state)
@@ -85,7 +90,7 @@ pub trait BranchPredictor: Send + Sync {
         &self,
         ctx: &BranchContext<'_>,
         sequences: &[ActionSequence],
-    ) -> Result<Vec<Forecast>, String>;
+    ) -> Result<Vec<Forecast>, PredictError>;
 }
 
 /// The study's persistence baselines: each holds one measured quantity of the pre-branch
@@ -158,7 +163,7 @@ impl BranchPredictor for Persistence {
         &self,
         ctx: &BranchContext<'_>,
         sequences: &[ActionSequence],
-    ) -> Result<Vec<Forecast>, String> {
+    ) -> Result<Vec<Forecast>, PredictError> {
         Ok(vec![self.forecast(ctx); sequences.len()])
     }
 }
@@ -225,7 +230,7 @@ pub trait WorldModelForecaster: Send + Sync {
         &self,
         frames: &[Frame],
         sequences: &[ActionSequence],
-    ) -> Result<Vec<WmRollout>, String>;
+    ) -> Result<Vec<WmRollout>, PredictError>;
 }
 
 /// A world model as a branch predictor, raw or force-anchored.
@@ -287,14 +292,12 @@ impl BranchPredictor for WorldModelPredictor {
         &self,
         ctx: &BranchContext<'_>,
         sequences: &[ActionSequence],
-    ) -> Result<Vec<Forecast>, String> {
+    ) -> Result<Vec<Forecast>, PredictError> {
         let rolls = self.model.rollout(ctx.frames, sequences)?;
         if rolls.len() != sequences.len() {
-            return Err(format!(
-                "{} rollouts for {} sequences",
-                rolls.len(),
-                sequences.len()
-            ));
+            return Err(
+                format!("{} rollouts for {} sequences", rolls.len(), sequences.len()).into(),
+            );
         }
         let measured = ctx.current_normals();
         Ok(rolls

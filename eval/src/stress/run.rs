@@ -41,27 +41,10 @@ pub enum StressError {
     /// The clean run failed.
     #[error("clean run: {0}")]
     Clean(#[source] RunError),
-    /// A stressed episode failed.
-    #[error("stressed episode {episode_id} of method `{method}` failed: {source}")]
-    Episode {
-        /// Method.
-        method: String,
-        /// Condition.
-        episode_id: String,
-        /// Cause.
-        source: vtlift_sim::SimError,
-    },
-    /// The simulator could not be built.
-    #[error("could not build the simulator: {0}")]
-    Sim(String),
-    /// A method's policy could not be built (e.g. its checkpoint failed to load).
-    #[error("could not build the policy of `{method}`: {message}")]
-    Policy {
-        /// Method.
-        method: String,
-        /// Cause.
-        message: String,
-    },
+    /// The stressed run failed (an episode, the simulator, a policy, or records this run
+    /// would not reproduce: [`RunError::Stale`]).
+    #[error("stressed run: {0}")]
+    Stressed(#[from] RunError),
     /// A file could not be read or written.
     #[error("{}: {message}", path.display())]
     Io {
@@ -78,9 +61,6 @@ pub enum StressError {
         /// What differs.
         message: String,
     },
-    /// The output holds records this run would not reproduce ([`RunError::Stale`]).
-    #[error(transparent)]
-    Stale(RunError),
     /// Clean and stressed records do not pair up, or the input is empty.
     #[error("{0}")]
     Pairing(String),
@@ -205,26 +185,6 @@ fn io_err(path: &Path) -> impl FnOnce(String) -> StressError + '_ {
 impl crate::runner::StoredRecord for StressRecord {
     fn episode(&self) -> &EpisodeRecord {
         &self.record
-    }
-}
-
-impl From<RunError> for StressError {
-    fn from(e: RunError) -> Self {
-        match e {
-            RunError::Sim(s) => StressError::Sim(s),
-            RunError::Io { path, message } => StressError::Io { path, message },
-            e @ RunError::Stale { .. } => StressError::Stale(e),
-            RunError::Policy { method, message } => StressError::Policy { method, message },
-            RunError::Episode {
-                method,
-                episode_id,
-                source,
-            } => StressError::Episode {
-                method,
-                episode_id,
-                source,
-            },
-        }
     }
 }
 
