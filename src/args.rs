@@ -108,7 +108,7 @@ pub fn lift_height(s: &str) -> Result<f64, String> {
 /// `SLURM_ARRAY_TASK_COUNT`, with `SLURM_ARRAY_TASK_MIN` as the first index).
 pub fn shard(s: &str) -> Result<vtlift_eval::runner::Shard, String> {
     if s != "slurm" {
-        return vtlift_eval::runner::Shard::parse(s);
+        return vtlift_eval::runner::Shard::parse(s).map_err(|e| e.to_string());
     }
     let var = |name: &str| -> Result<usize, String> {
         std::env::var(name)
@@ -121,6 +121,7 @@ pub fn shard(s: &str) -> Result<vtlift_eval::runner::Shard, String> {
     let min = var("SLURM_ARRAY_TASK_MIN").unwrap_or(0);
     let id = var("SLURM_ARRAY_TASK_ID")?;
     vtlift_eval::runner::Shard::new(id.saturating_sub(min), var("SLURM_ARRAY_TASK_COUNT")?)
+        .map_err(|e| e.to_string())
 }
 
 /// `--preset` of a learner, the forecast or the collection: `study`, `quick` or `smoke`.
@@ -178,7 +179,17 @@ mod tests {
     #[test]
     fn shards_parse_and_partition_every_unit_once() {
         use super::shard;
+        use vtlift_eval::runner::{Shard, ShardError};
         assert!(shard("0/0").is_err() && shard("3/3").is_err() && shard("1").is_err());
+        assert_eq!(
+            Shard::parse("3/3"),
+            Err(ShardError::Range { index: 3, count: 3 })
+        );
+        assert_eq!(Shard::parse("1"), Err(ShardError::Format("1".into())));
+        assert_eq!(
+            shard("a/2").unwrap_err(),
+            "`a/2`: `a` is not a whole number"
+        );
         for n in 1..7 {
             for units in 0..20 {
                 let mut owners = vec![0; units];

@@ -350,7 +350,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 wait_for_quiet: !no_wait,
                 ..BenchOptions::all(steps, threads)
             };
-            let mut report = learning_bench(&opts).map_err(anyhow::Error::msg)?;
+            let mut report = learning_bench(&opts)?;
             if let (Some(p), Some(t)) = (&torch, &reference) {
                 report["vs_torch"] = vs_torch(&report, t, p);
             }

@@ -129,12 +129,6 @@ impl ForecastConfig {
         }
     }
 
-    /// A preset by name (`study`, `quick`, `smoke`).
-    pub fn preset(name: &str) -> Result<Self> {
-        vtlift_models::preset_by_name(name, [Self::study, Self::quick, Self::smoke])
-            .map_err(ForecastError::Input)
-    }
-
     /// The configuration of preset `p`.
     pub fn of(p: vtlift_models::Preset) -> Self {
         p.pick([Self::study, Self::quick, Self::smoke])

@@ -108,6 +108,31 @@ impl StaleSet {
     }
 }
 
+/// Why a shard is not one.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShardError {
+    /// Not of the form `I/N`.
+    #[error("`{0}`: expected I/N, e.g. 0/4")]
+    Format(String),
+    /// `I` or `N` is not a whole number.
+    #[error("`{text}`: `{part}` is not a whole number")]
+    Number {
+        /// The whole text.
+        text: String,
+        /// The part that is not a number.
+        part: String,
+    },
+    /// Not `0 <= I < N <= MAX_COUNT`.
+    #[error("shard {index}/{count}: need 0 <= I < N <= {max}", max = Shard::MAX_COUNT)]
+    Range {
+        /// I.
+        index: usize,
+        /// N.
+        count: usize,
+    },
+}
+
 /// One of `count` disjoint parts of a stage's units (`--shard I/N`): unit `k` (in the stage's
 /// fixed unit order) belongs to shard `k mod count`. Shards of one stage can run at once into
 /// the same output folder: each writes its own units' files only, and an unsharded run of the
@@ -125,25 +150,23 @@ impl Shard {
     pub const MAX_COUNT: usize = 100_000;
 
     /// A checked shard.
-    pub fn new(index: usize, count: usize) -> Result<Shard, String> {
+    pub fn new(index: usize, count: usize) -> Result<Shard, ShardError> {
         if count == 0 || count > Self::MAX_COUNT || index >= count {
-            return Err(format!(
-                "shard {index}/{count}: need 0 <= I < N <= {}",
-                Self::MAX_COUNT
-            ));
+            return Err(ShardError::Range { index, count });
         }
         Ok(Shard { index, count })
     }
 
     /// Parses `I/N`.
-    pub fn parse(s: &str) -> Result<Shard, String> {
+    pub fn parse(s: &str) -> Result<Shard, ShardError> {
         let (i, n) = s
             .split_once('/')
-            .ok_or_else(|| format!("`{s}`: expected I/N, e.g. 0/4"))?;
+            .ok_or_else(|| ShardError::Format(s.to_string()))?;
         let num = |x: &str| {
-            x.trim()
-                .parse::<usize>()
-                .map_err(|_| format!("`{s}`: `{x}` is not a whole number"))
+            x.trim().parse::<usize>().map_err(|_| ShardError::Number {
+                text: s.to_string(),
+                part: x.to_string(),
+            })
         };
         Shard::new(num(i)?, num(n)?)
     }

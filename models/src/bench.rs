@@ -43,10 +43,28 @@ const REPEATS: usize = 3;
 /// (at most `3·REPEATS` repeats in all), as in the torch script.
 const MAX_FOREIGN: f64 = 0.05;
 
-type BenchResult<T> = Result<T, String>;
+/// Why the learning benchmark could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BenchError {
+    /// `VTLIFT_SIMD` names no kernel level this CPU runs.
+    #[error("VTLIFT_SIMD: {0}")]
+    Simd(String),
+    /// The worker pool could not be started.
+    #[error("thread pool: {0}")]
+    Pool(#[from] crate::PoolError),
+    /// An engine error (a tensor of the wrong shape, the optimiser).
+    #[error(transparent)]
+    Learning(#[from] vtlift_learning::Error),
+    /// A network entry point rejected its input.
+    #[error(transparent)]
+    Net(#[from] crate::nets::NetError),
+}
 
-fn err<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
+type BenchResult<T> = Result<T, BenchError>;
+
+fn err<E: Into<BenchError>>(e: E) -> BenchError {
+    e.into()
 }
 
 fn images(n: usize, rng: &mut Rng) -> BenchResult<ImageBatch> {
@@ -750,10 +768,11 @@ impl BenchOptions {
 }
 
 /// Runs the learning benchmark and returns its JSON report.
-pub fn learning_bench(o: &BenchOptions) -> Result<serde_json::Value, String> {
+pub fn learning_bench(o: &BenchOptions) -> Result<serde_json::Value, BenchError> {
     // A bad VTLIFT_SIMD is an error here rather than a panic inside the first kernel.
-    vtlift_learning::kernels::simd::from_env(std::env::var("VTLIFT_SIMD").ok().as_deref())?;
-    crate::in_pool(o.threads, |threads| run(o, threads)).map_err(|e| e.to_string())?
+    vtlift_learning::kernels::simd::from_env(std::env::var("VTLIFT_SIMD").ok().as_deref())
+        .map_err(BenchError::Simd)?;
+    crate::in_pool(o.threads, |threads| run(o, threads))?
 }
 
 #[cfg(test)]

@@ -109,12 +109,6 @@ impl std::str::FromStr for Preset {
     }
 }
 
-/// Picks one of a learner's three presets by name (`study`, `quick`, `smoke`); the error
-/// names the unknown preset and the choices.
-pub fn preset_by_name<T>(name: &str, presets: [fn() -> T; 3]) -> Result<T, String> {
-    Ok(name.parse::<Preset>()?.pick(presets))
-}
-
 /// Runs `f(threads)` inside a rayon pool of `threads` workers, 0 meaning one per core; `f`
 /// gets the resolved count (learners pick sequential kernels for 1).
 pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce(usize) -> T + Send) -> Result<T, PoolError> {

@@ -83,12 +83,6 @@ impl ReactiveConfig {
         }
     }
 
-    /// `"smoke"`, `"quick"` or `"study"`.
-    pub fn preset(name: &str) -> Result<Self> {
-        crate::preset_by_name(name, [Self::study, Self::quick, Self::smoke])
-            .map_err(ReactiveError::Config)
-    }
-
     /// The configuration of preset `p`.
     pub fn of(p: crate::Preset) -> Self {
         p.pick([Self::study, Self::quick, Self::smoke])

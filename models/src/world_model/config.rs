@@ -98,12 +98,6 @@ impl WmConfig {
         }
     }
 
-    /// A preset by name (`study`, `quick`, `smoke`).
-    pub fn preset(name: &str) -> Result<Self> {
-        crate::preset_by_name(name, [Self::study, Self::quick, Self::smoke])
-            .map_err(WmError::Config)
-    }
-
     /// The configuration of preset `p`.
     pub fn of(p: crate::Preset) -> Self {
         p.pick([Self::study, Self::quick, Self::smoke])

@@ -209,9 +209,9 @@ fn invalid_configurations_are_refused() {
         ..ImaginationConfig::smoke()
     };
     assert!(bad.validate().is_err());
-    assert!(ImaginationConfig::preset("nope").is_err());
+    assert!("nope".parse::<crate::Preset>().is_err());
     assert_eq!(
-        ImaginationConfig::preset("study").unwrap(),
+        ImaginationConfig::of("study".parse().unwrap()),
         ImaginationConfig::study()
     );
 }
