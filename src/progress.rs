@@ -99,6 +99,10 @@ struct Logged {
     status: String,
     started: Instant,
     last: Instant,
+    /// When the first units were reported and how many were done then: the rate is measured
+    /// from there, so a loop resumed at a checkpoint (its first report a jump) gets an honest
+    /// ETA.
+    base: Option<(Instant, usize)>,
 }
 
 impl Logged {
@@ -112,9 +116,12 @@ impl Logged {
                 l += &format!(" {}", self.unit);
             }
             l += &format!(", {} elapsed", clock(elapsed));
-            if self.done > 0 && self.done < self.total {
-                let left = elapsed.mul_f64((self.total - self.done) as f64 / self.done as f64);
-                l += &format!(", ETA {}", clock(left));
+            if let Some((t0, d0)) = self.base.filter(|&(_, d0)| self.done > d0) {
+                if self.done < self.total {
+                    let per = t0.elapsed().as_secs_f64() / (self.done - d0) as f64;
+                    let left = Duration::from_secs_f64(per * (self.total - self.done) as f64);
+                    l += &format!(", ETA {}", clock(left));
+                }
             }
         } else {
             l += &format!("{} elapsed", clock(elapsed));
@@ -154,6 +161,7 @@ pub fn log_lines(every: Duration) -> Progress {
                     status: String::new(),
                     started: now,
                     last: now,
+                    base: None,
                 };
                 eprintln!("{}", l.line());
                 *cur = Some(l);
@@ -161,7 +169,10 @@ pub fn log_lines(every: Duration) -> Progress {
             Event::Advance(_) | Event::Status(_) => {
                 if let Some(l) = cur.as_mut() {
                     match e {
-                        Event::Advance(n) => l.done += n,
+                        Event::Advance(n) => {
+                            l.done += n;
+                            l.base.get_or_insert((Instant::now(), l.done));
+                        }
                         Event::Status(s) => l.status = s.to_string(),
                         _ => {}
                     }
@@ -187,6 +198,7 @@ mod tests {
 
     #[test]
     fn log_lines_count_elapsed_and_eta() {
+        // Resumed at update 2,000 at the start, 500 more in the 100 s since: 25 min to go.
         let t0 = Instant::now() - Duration::from_secs(100);
         let mut l = Logged {
             label: "IQL v-s1".into(),
@@ -196,10 +208,11 @@ mod tests {
             status: "loss 0.12".into(),
             started: t0,
             last: t0,
+            base: Some((t0, 2_000)),
         };
         let line = l.line();
         assert!(
-            line.starts_with("IQL v-s1: 2500/10000 updates, 1m 40s elapsed, ETA 5m 0"),
+            line.starts_with("IQL v-s1: 2500/10000 updates, 1m 40s elapsed, ETA 25m 0"),
             "{line}"
         );
         assert!(line.ends_with(" (loss 0.12)"), "{line}");
