@@ -41,7 +41,7 @@ pub struct StageLog {
 }
 
 /// How `stages.json` hashes files: 1 — every file by its bytes; 2 — recordings by their
-/// content ([`logged_hash`]), everything else by its bytes.
+/// content ([`vtlift_sim::record::content_sha256`]), everything else by its bytes.
 pub const HASHES: u32 = 2;
 
 /// The hash scheme of a log that names none: the first.
@@ -112,7 +112,7 @@ impl StagesFile {
     /// Brings a log of an older hash scheme to [`HASHES`]: each logged recording in `out`
     /// whose bytes still hash as logged is logged by its content hash instead (one that
     /// does not keeps its old hash, so it counts as changed). The inputs digests follow
-    /// when each stage is next reached ([`RunDir::stage`]).
+    /// when each stage is next reached.
     pub fn upgrade(&mut self, out: &Path) -> Result<(), PipelineError> {
         if self.hashes >= HASHES {
             return Ok(());
