@@ -61,7 +61,7 @@ enum BenchWhat {
         /// Worker threads (0: all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
-        /// The JSON that `../shared/bench/torch_wm_bench.py --json FILE` wrote in the same
+        /// The JSON that `scripts/torch_wm_bench.py --json FILE` wrote in the same
         /// sitting: adds `vs_torch`, this run's median rates over PyTorch's.
         #[arg(long, value_name = "FILE")]
         torch: Option<std::path::PathBuf>,

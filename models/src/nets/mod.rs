@@ -1,5 +1,6 @@
-//! The study's networks on the `vtlift-learning` engine, exactly as
-//! `shared/reference/architectures.md` specifies them, with PyTorch-style parameter names.
+//! The study's networks on the `vtlift-learning` engine, exactly as the study specifies them
+//! (layer by layer; the tests hold every parameter count to the study's and `vtlift params`
+//! prints them), with PyTorch-style parameter names.
 //!
 //! Every network is a struct of modules plus a [`ParamStore`] returned by its constructor;
 //! forward functions take a [`Graph`], the store, and batch inputs. Another store of the
