@@ -50,6 +50,26 @@ impl EngineArgs {
     }
 }
 
+/// How a command that runs many episodes runs them: `--threads`, `--replace`, `--shard`,
+/// `--quiet` (eval, stress, collect).
+#[derive(clap::Args, Clone, Debug)]
+pub struct RunArgs {
+    /// Worker threads (0: all cores; at most 1,024).
+    #[arg(long, default_value_t = 0, value_parser = threads)]
+    pub threads: usize,
+    /// Recompute and overwrite stored results this run would not reproduce (another
+    /// checkpoint, condition, physics or code version) instead of stopping.
+    #[arg(long)]
+    pub replace: bool,
+    /// Run only shard I of N of the executions and write their records (`slurm`: the array
+    /// task's; see `vtlift plan`); rerun without it to merge and tabulate.
+    #[arg(long, value_name = "I/N", value_parser = shard)]
+    pub shard: Option<vtlift_eval::runner::Shard>,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
 /// Most worker threads a command accepts (far above any machine's cores; a typo such as
 /// `--threads 100000` must not start a runaway pool).
 pub const MAX_THREADS: usize = 1024;

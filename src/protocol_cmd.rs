@@ -23,23 +23,11 @@ pub struct EvalArgs {
     /// Directory of trained models (for learned and model-assisted methods).
     #[arg(long)]
     pub models: Option<PathBuf>,
-    /// Worker threads (0: all cores; at most 1,024).
-    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
-    pub threads: usize,
     /// Bootstrap resamples (1 to 1,000,000).
     #[arg(long, default_value_t = 2000, value_parser = crate::args::resamples)]
     pub resamples: usize,
-    /// Recompute and overwrite stored records this run would not reproduce (another
-    /// checkpoint, condition, physics or code version) instead of stopping.
-    #[arg(long)]
-    pub replace: bool,
-    /// Run only shard I of N of the method × condition executions and write their records,
-    /// not `episodes.jsonl` or tables (see `vtlift plan`); rerun without it to merge.
-    #[arg(long, value_name = "I/N", value_parser = crate::args::shard)]
-    pub shard: Option<vtlift_eval::runner::Shard>,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub run: crate::args::RunArgs,
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
@@ -48,10 +36,10 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     let ms = methods::resolve_with(&a.methods, a.models.as_deref())?;
     vtlift_files::check_output_dir(&a.out)?;
     let cfg = runner::RunConfig {
-        threads: a.threads,
-        progress: crate::progress::bars(a.quiet),
-        replace: a.replace,
-        shard: a.shard,
+        threads: a.run.threads,
+        progress: crate::progress::bars(a.run.quiet),
+        replace: a.run.replace,
+        shard: a.run.shard,
         ..runner::RunConfig::new(engine.clone(), a.out.clone())
     };
     let t0 = std::time::Instant::now();
@@ -61,7 +49,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         records.len(),
         t0.elapsed().as_secs_f64()
     );
-    if let Some(s) = a.shard {
+    if let Some(s) = a.run.shard {
         eprintln!("shard {s}: records written; run without --shard to merge and tabulate");
         return Ok(());
     }
@@ -188,19 +176,8 @@ pub struct CollectArgs {
     pub preset: vtlift_models::Preset,
     #[command(flatten)]
     pub engine: crate::args::EngineArgs,
-    /// Worker threads (0: all cores; at most 1,024).
-    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
-    pub threads: usize,
-    /// Re-record recordings this run would not reproduce instead of stopping.
-    #[arg(long)]
-    pub replace: bool,
-    /// Record only shard I of N (see `vtlift plan`); without it, every episode and the
-    /// merged `collection.jsonl`.
-    #[arg(long, value_name = "I/N", value_parser = crate::args::shard)]
-    pub shard: Option<vtlift_eval::runner::Shard>,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub run: crate::args::RunArgs,
 }
 
 pub fn collect_cmd(a: CollectArgs) -> Result<()> {
@@ -211,10 +188,10 @@ pub fn collect_cmd(a: CollectArgs) -> Result<()> {
         &conds,
         &a.out,
         engine,
-        a.threads,
-        &crate::progress::bars(a.quiet),
-        a.replace,
-        a.shard,
+        a.run.threads,
+        &crate::progress::bars(a.run.quiet),
+        a.run.replace,
+        a.run.shard,
     )?;
     let lifted = recs.iter().filter(|r| r.outcome.strict_lift).count();
     eprintln!(

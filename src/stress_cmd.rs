@@ -35,22 +35,11 @@ pub struct StressArgs {
     /// Output directory (clean/, stress/, bank.json, blocks.json, tables, summary.json).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0, value_parser = crate::args::threads)]
-    pub threads: usize,
-    /// Bootstrap resamples.
+    /// Bootstrap resamples (1 to 1,000,000).
     #[arg(long, default_value_t = 2000, value_parser = crate::args::resamples)]
     pub resamples: usize,
-    /// Recompute stored records this run would not reproduce instead of stopping.
-    #[arg(long)]
-    pub replace: bool,
-    /// Run only shard I of N of the clean and stressed executions and write their records
-    /// (`slurm`: the array task's); rerun without it to merge and tabulate.
-    #[arg(long, value_name = "I/N", value_parser = crate::args::shard)]
-    pub shard: Option<vtlift_eval::runner::Shard>,
-    /// No progress bars.
-    #[arg(long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub run: crate::args::RunArgs,
 }
 
 fn describe(b: &ResidualBank) -> String {
@@ -101,15 +90,15 @@ pub fn run(a: StressArgs) -> Result<()> {
     let conds = vtlift_eval::conditions::resolve(&a.conditions)?;
     let backend = a.engine.engine()?;
     let cfg = StressConfig {
-        threads: a.threads,
-        progress: crate::progress::bars(a.quiet),
+        threads: a.run.threads,
+        progress: crate::progress::bars(a.run.quiet),
         resamples: a.resamples,
-        replace: a.replace,
-        shard: a.shard,
+        replace: a.run.replace,
+        shard: a.run.shard,
         ..StressConfig::study(backend, out)
     };
     let t0 = std::time::Instant::now();
-    if let Some(s) = a.shard {
+    if let Some(s) = a.run.shard {
         let n = stress::run::run_shard(&methods, &conds, &bank, &cfg)?;
         eprintln!(
             "shard {s}: {n} clean + {n} stressed executions in {:.1} s; run without --shard to merge and tabulate",
