@@ -17,20 +17,14 @@ use std::collections::BTreeSet;
 /// ([`RecordError::MissingChannel`]) and the counts ([`RecordError::Count`]). Never panics on
 /// bad input.
 pub fn read_mcap(path: &Path) -> Result<Trajectory> {
-    let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = read_file(path)?;
     decode(&bytes, path, true).map(|(traj, _)| traj)
 }
 
 /// Checks a recording as [`read_mcap`] does (every message is decoded, images included) but
 /// keeps no images, and returns what it holds. An `Ok` means the file is a complete episode.
 pub fn validate(path: &Path) -> Result<RecordingSummary> {
-    let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = read_file(path)?;
     decode(&bytes, path, false).map(|(_, summary)| summary)
 }
 
@@ -42,17 +36,8 @@ pub fn validate(path: &Path) -> Result<RecordingSummary> {
 /// behaviour hashes alike; any change to what was recorded changes the hash. Reads the file
 /// with every CRC checked, without decoding the messages.
 pub fn content_sha256(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    check_framing(&bytes, path)?;
-    let summary = mcap::Summary::read(&bytes)
-        .map_err(|e| mcap_error(path, e))?
-        .ok_or_else(|| RecordError::Corrupt {
-            path: path.to_path_buf(),
-            detail: "no summary section (not written by the vtlift recorder)".into(),
-        })?;
+    let bytes = read_file(path)?;
+    let summary = summary(&bytes, path)?;
     let mut h = vtlift_files::Sha256::default();
     let mut channels: Vec<_> = summary.channels.values().collect();
     channels.sort_by_key(|c| c.id);
@@ -106,6 +91,25 @@ pub fn content_sha256(path: &Path) -> Result<String> {
         h.part(&m.data);
     }
     Ok(h.finish())
+}
+
+/// The bytes of the recording at `path`.
+fn read_file(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|source| RecordError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The summary section of a recording whose framing (magic bytes, footer) holds.
+fn summary(bytes: &[u8], path: &Path) -> Result<mcap::Summary> {
+    check_framing(bytes, path)?;
+    mcap::Summary::read(bytes)
+        .map_err(|e| mcap_error(path, e))?
+        .ok_or_else(|| RecordError::Corrupt {
+            path: path.to_path_buf(),
+            detail: "no summary section (not written by the vtlift recorder)".into(),
+        })
 }
 
 /// Every check the streaming reader can make: chunk, data and summary CRCs, nothing after
@@ -449,13 +453,7 @@ fn put(
 }
 
 fn decode(bytes: &[u8], path: &Path, keep_images: bool) -> Result<(Trajectory, RecordingSummary)> {
-    check_framing(bytes, path)?;
-    let summary = mcap::Summary::read(bytes)
-        .map_err(|e| mcap_error(path, e))?
-        .ok_or_else(|| RecordError::Corrupt {
-            path: path.to_path_buf(),
-            detail: "no summary section (not written by the vtlift recorder)".into(),
-        })?;
+    let summary = summary(bytes, path)?;
     let header = read_metadata(bytes, &summary, path)?;
 
     let mut slots = Slots {
