@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use vtlift_eval::progress::{Event, Progress};
+use vtlift_eval::report::format::fmt_duration;
 
 /// Draws a library's events as one bar at a time on stderr; with `quiet`, no bars, and the
 /// lines worth keeping ([`Event::Line`]) go to stderr as plain lines. When stderr is not a
@@ -106,7 +107,7 @@ struct Logged {
 }
 
 impl Logged {
-    /// `label: 3/10 units, 1m 20s elapsed, ETA 3m 06s (status)`.
+    /// `label: 3/10 units, 1 min 20 s elapsed, ETA 3 min 06 s (status)`.
     fn line(&self) -> String {
         let elapsed = self.started.elapsed();
         let mut l = format!("{}: ", self.label);
@@ -115,31 +116,21 @@ impl Logged {
             if !self.unit.is_empty() {
                 l += &format!(" {}", self.unit);
             }
-            l += &format!(", {} elapsed", clock(elapsed));
+            l += &format!(", {} elapsed", fmt_duration(elapsed.as_secs_f64()));
             if let Some((t0, d0)) = self.base.filter(|&(_, d0)| self.done > d0) {
                 if self.done < self.total {
                     let per = t0.elapsed().as_secs_f64() / (self.done - d0) as f64;
                     let left = Duration::from_secs_f64(per * (self.total - self.done) as f64);
-                    l += &format!(", ETA {}", clock(left));
+                    l += &format!(", ETA {}", fmt_duration(left.as_secs_f64()));
                 }
             }
         } else {
-            l += &format!("{} elapsed", clock(elapsed));
+            l += &format!("{} elapsed", fmt_duration(elapsed.as_secs_f64()));
         }
         if !self.status.is_empty() {
             l += &format!(" ({})", self.status);
         }
         l
-    }
-}
-
-/// `1h 02m 03s`, `2m 03s`, `3s`.
-fn clock(d: Duration) -> String {
-    let s = d.as_secs();
-    match (s / 3600, s / 60 % 60, s % 60) {
-        (0, 0, s) => format!("{s}s"),
-        (0, m, s) => format!("{m}m {s:02}s"),
-        (h, m, s) => format!("{h}h {m:02}m {s:02}s"),
     }
 }
 
@@ -212,14 +203,12 @@ mod tests {
         };
         let line = l.line();
         assert!(
-            line.starts_with("IQL v-s1: 2500/10000 updates, 1m 40s elapsed, ETA 25m 0"),
+            line.starts_with("IQL v-s1: 2500/10000 updates, 1 min 40 s elapsed, ETA 25 min 0"),
             "{line}"
         );
         assert!(line.ends_with(" (loss 0.12)"), "{line}");
         l.total = 0;
         l.status.clear();
-        assert_eq!(l.line(), "IQL v-s1: 1m 40s elapsed");
-        assert_eq!(clock(Duration::from_secs(3723)), "1h 02m 03s");
-        assert_eq!(clock(Duration::from_secs(7)), "7s");
+        assert_eq!(l.line(), "IQL v-s1: 1 min 40 s elapsed");
     }
 }

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use vtlift_eval::pipeline::{self, StagesFile};
+use vtlift_eval::report::format::fmt_duration;
 use vtlift_eval::report::write_atomic;
 
 #[derive(Args)]
@@ -211,7 +212,7 @@ fn readme(run_dir: &Path, stages: &StagesFile, command: &str, files: &[String]) 
                 t.machine.cores,
                 t.machine.simd,
                 t.threads,
-                hms(t.wall_s),
+                fmt_duration(t.wall_s),
                 t.finished.join(", ")
             );
         }
@@ -224,7 +225,7 @@ fn readme(run_dir: &Path, stages: &StagesFile, command: &str, files: &[String]) 
             s,
             "| {} | {} | {} | {} |",
             st.name,
-            hms(st.wall_s),
+            fmt_duration(st.wall_s),
             st.produced,
             st.reused
         );
@@ -239,26 +240,4 @@ fn readme(run_dir: &Path, stages: &StagesFile, command: &str, files: &[String]) 
 
 fn join(v: &[u32]) -> String {
     v.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
-}
-
-/// Seconds as `1 h 02 min`, `3 min 04 s` or `5.2 s`.
-fn hms(s: f64) -> String {
-    let t = s.round() as u64;
-    if t >= 3600 {
-        format!("{} h {:02} min", t / 3600, t / 60 % 60)
-    } else if t >= 60 {
-        format!("{} min {:02} s", t / 60, t % 60)
-    } else {
-        format!("{s:.1} s")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn durations_read_as_hours_minutes_or_seconds() {
-        assert_eq!(super::hms(5.24), "5.2 s");
-        assert_eq!(super::hms(184.0), "3 min 04 s");
-        assert_eq!(super::hms(3600.0 * 2.0 + 125.0), "2 h 02 min");
-    }
 }

@@ -78,9 +78,28 @@ pub fn fmt_jlv(joint: f64, lift: f64, violation: f64) -> String {
     fmt_slash(&[100.0 * joint, 100.0 * lift, 100.0 * violation], 1)
 }
 
+/// Seconds as `1 h 02 min`, `3 min 04 s` or `5.2 s` (stage times, progress lines).
+pub fn fmt_duration(s: f64) -> String {
+    let t = s.round() as u64;
+    if t >= 3600 {
+        format!("{} h {:02} min", t / 3600, t / 60 % 60)
+    } else if t >= 60 {
+        format!("{} min {:02} s", t / 60, t % 60)
+    } else {
+        format!("{s:.1} s")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn durations_read_as_hours_minutes_or_seconds() {
+        assert_eq!(fmt_duration(5.24), "5.2 s");
+        assert_eq!(fmt_duration(184.0), "3 min 04 s");
+        assert_eq!(fmt_duration(3600.0 * 2.0 + 125.0), "2 h 02 min");
+    }
 
     #[test]
     fn fixed_and_signed() {
