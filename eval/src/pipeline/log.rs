@@ -49,9 +49,14 @@ fn first_hashes() -> u32 {
     1
 }
 
+/// Whether `path` names a recording (logged by its content).
+fn is_recording(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e == "mcap")
+}
+
 /// The logged hash of the file `path`: a recording's content hash, else its bytes' SHA-256.
 pub(crate) fn logged_hash(path: &Path) -> Result<String, PipelineError> {
-    if path.extension().is_some_and(|e| e == "mcap") {
+    if is_recording(path) {
         Ok(vtlift_sim::record::content_sha256(path)?)
     } else {
         Ok(vtlift_files::sha256_file(path)?)
@@ -120,7 +125,7 @@ impl StagesFile {
         for log in &mut self.stages {
             for f in &mut log.outputs {
                 let path = out.join(&f.path);
-                if !f.path.ends_with(".mcap")
+                if !is_recording(&path)
                     || vtlift_files::sha256_file(&path).ok().as_ref() != Some(&f.sha256)
                 {
                     continue;
@@ -264,7 +269,7 @@ impl RunDir {
         if same {
             log.inputs_sha256 = digest.to_string();
         }
-        log.inputs = Some(inputs.iter().map(|s| s.to_string()).collect());
+        log.inputs = Some(owned(inputs));
         if self.stages.stages.iter().all(|s| s.inputs.is_some()) {
             self.stages.converted.clear();
         }
@@ -451,7 +456,7 @@ impl RunDir {
                 reused: 0,
                 complete: false,
                 inputs_sha256: digest,
-                inputs: Some(inputs.iter().map(|s| s.to_string()).collect()),
+                inputs: Some(owned(inputs)),
                 outputs: Vec::new(),
             });
         }
@@ -477,6 +482,11 @@ impl RunDir {
         ));
         self.save()
     }
+}
+
+/// Stage names as the log keeps them.
+fn owned(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
 }
 
 /// The entries directly in `dir` that `keep` accepts, sorted (none if `dir` is unreadable).

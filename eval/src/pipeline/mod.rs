@@ -14,12 +14,12 @@
 //!
 //! Reuse: `stages.json` logs, per stage, the SHA-256 of every file it produced (of a
 //! recording, its content: the program that wrote it is left out, so a run carried to
-//! another build reuses what records alike) and of the outputs of the stages it read. A stage is skipped only when it is logged complete, its
-//! inputs are unchanged and every logged file is on disk with its hash; a model directory is
-//! reused only when its files are the logged ones (a deleted or edited model is trained
-//! again; a killed run keeps the models it finished). Episodes and recordings are reused by
-//! their provenance (see `vtlift_sim::provenance`), and what the current code would not
-//! reproduce is recomputed. The tables are always rebuilt from `eval/episodes.jsonl`, so
+//! another build reuses what records alike) and of the outputs of the stages it read. A
+//! stage is skipped only when it is logged complete, its inputs are unchanged and every
+//! logged file is on disk with its hash; a model directory is reused only when its files
+//! are the logged ones (a deleted or edited model is trained again; a killed run keeps the
+//! models it finished). Episodes and recordings are reused by their provenance (see
+//! `vtlift_sim::provenance`), and what the current code would not reproduce is recomputed. The tables are always rebuilt from `eval/episodes.jsonl`, so
 //! they show exactly what the records say.
 //!
 //! A run can be split for a cluster: [`RunOptions::only`] runs one [`Stage`]'s units (and
