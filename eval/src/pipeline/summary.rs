@@ -59,28 +59,33 @@ pub(super) fn markdown(
     s += &format!(
         "| total (runs that finished each stage) | {total:.1} | | |\n\nThis invocation: {this_run_s:.1} s.\n\n"
     );
-    for (title, path) in [
-        ("Table 1", eval_dir.join("table1.md")),
-        ("Table 3", eval_dir.join("contrasts.md")),
-        ("Training-seed variation", eval_dir.join("seeds.md")),
-        ("Table 2", forecast_dir.join("table2.md")),
+    // (title, file, whether every run writes it). The others come from stages a preset may
+    // not run, or carry the study's numbers, which a preset that is not evidence does not show.
+    let eval_file = |f: &str| eval_dir.join(f);
+    let forecast_file = |f: &str| forecast_dir.join(f);
+    for (title, path, always) in [
+        ("Table 1", eval_file("table1.md"), true),
+        ("Table 3", eval_file("contrasts.md"), true),
+        ("The study's findings here", eval_file("findings.md"), false),
+        ("Training-seed variation", eval_file("seeds.md"), true),
+        ("Table 2", forecast_file("table2.md"), true),
         (
             "Figure 2: executed branches (figure2.svg beside it)",
             ctx.out.join("branches").join("comparison.md"),
+            false,
         ),
         (
             "Stress test on a synthetic residual bank (labelled: the study's bank is not public)",
             ctx.out.join("stress").join("stress_table.md"),
+            false,
         ),
         (
             "Stress test per policy",
             ctx.out.join("stress").join("stress_policies.md"),
+            false,
         ),
     ] {
-        let own = path.starts_with(eval_dir) || path.starts_with(forecast_dir);
-        // Stages a preset does not run leave no file; the branch and stress tables carry
-        // the study's columns, which a preset that is not evidence does not show.
-        if !own && (!path.exists() || !plan.comparable) {
+        if !always && (!path.exists() || !plan.comparable) {
             continue;
         }
         let body = std::fs::read_to_string(&path)

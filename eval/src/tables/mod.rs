@@ -1,7 +1,8 @@
 //! The tables of the evaluation, computed only from episode records, with the study's
 //! numbers beside ours: Table 1 (J/L/V per method group and domain, [`table1()`]), the
-//! paired contrasts of Table 3 ([`contrasts`]), the training-seed table ([`seeds`]); the
-//! study's own numbers are in [`study`].
+//! paired contrasts of Table 3 ([`contrasts`]), the training-seed table ([`seeds`]), which of
+//! the study's contrast findings hold ([`findings`]); the study's own numbers are in
+//! [`study`].
 //!
 //! Group estimates average the seed policies of a group within each condition, then average
 //! conditions. Intervals are paired environment-bootstrap percentiles (2,000 resamples, seed
@@ -15,11 +16,13 @@ use vtlift_sim::episode::EpisodeRecord;
 use crate::report::table::Table;
 
 pub mod contrasts;
+pub mod findings;
 pub mod seeds;
 pub mod study;
 mod table1;
 
 pub use contrasts::{contrast, contrast_table, headline, Contrast};
+pub use findings::findings_table;
 pub use seeds::seed_table;
 pub use study::{StudyContrast, StudyRow, STUDY_CONTRASTS, STUDY_TABLE1};
 pub use table1::table1;
@@ -107,7 +110,8 @@ fn domain_mean(g: &GroupOutcomes, d: Domain) -> Option<[f64; 3]> {
 }
 
 /// Table 1 and the contrasts (Table 3) from records, written as `table1.*` and
-/// `contrasts.*` (md, csv, tex) into `out`; returns both. The contrasts are the study's ten
+/// `contrasts.*` (md, csv, tex) into `out` with the seed table (`seeds.*`) and, when
+/// `comparable`, the study's findings (`findings.*`, [`findings`]); returns Tables 1 and 3. The contrasts are the study's ten
 /// where both groups ran, and with `extra` every method against script, FFB and the
 /// reactive bases too. The study's rows and columns are shown beside ours only when
 /// `comparable` (the study's conditions and training budgets).
@@ -147,7 +151,17 @@ pub fn write_table_files(
         t3.drop_columns("study");
     }
     let seeds = seed_table(records);
-    for (name, t) in [("table1", &t1), ("contrasts", &t3), ("seeds", &seeds)] {
+    let mut files = vec![("table1", &t1), ("contrasts", &t3), ("seeds", &seeds)];
+    // The findings compare with the study, so only a comparable run has them.
+    let findings = findings_table(
+        &groups,
+        resamples,
+        crate::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
+    );
+    if comparable && !findings.rows.is_empty() {
+        files.push(("findings", &findings));
+    }
+    for (name, t) in files {
         crate::report::write_atomic(out.join(format!("{name}.md")), t.to_markdown().as_bytes())?;
         crate::report::write_atomic(out.join(format!("{name}.csv")), t.to_csv().as_bytes())?;
         crate::report::write_atomic(out.join(format!("{name}.tex")), t.to_latex().as_bytes())?;
