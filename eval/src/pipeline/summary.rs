@@ -65,6 +65,11 @@ pub(super) fn markdown(
     let forecast_file = |f: &str| forecast_dir.join(f);
     for (title, path, always) in [
         ("Table 1", eval_file("table1.md"), true),
+        (
+            "Table 1 against the study",
+            eval_file("table1_vs_study.md"),
+            false,
+        ),
         ("Table 3", eval_file("contrasts.md"), true),
         ("The study's findings here", eval_file("findings.md"), false),
         ("Training-seed variation", eval_file("seeds.md"), true),

@@ -1,5 +1,6 @@
-//! Which of the study's Table 3 findings hold here: each of its ten contrasts, ID and
-//! pooled, beside ours, with a verdict from one fixed rule.
+//! Which of the study's findings hold here: each of its ten Table 3 contrasts, ID and
+//! pooled, beside ours with a verdict from one fixed rule ([`findings_table`]), and every
+//! Table 1 cell as a difference from the study's with our interval ([`table1_vs_study`]).
 //!
 //! The study reads a contrast by whether its 95% interval excludes zero (e.g. "+3.9 [−4.5,
 //! +11.7] pp includes zero"), so the verdict does too. An interval *excludes zero* when
@@ -18,10 +19,15 @@
 //! rounding.
 use std::collections::BTreeMap;
 
-use super::{contrast, GroupOutcomes, STUDY_CONTRASTS};
+use vtlift_sim::condition::Domain;
+
+use super::{contrast, label, study_order, study_row, GroupOutcomes, STUDY_CONTRASTS};
 use crate::report::format::{fmt_contrast, fmt_signed};
 use crate::report::table::{Align, Table};
-use crate::stats::bootstrap::Estimate;
+use crate::stats::bootstrap::{BootstrapPlan, Estimate};
+
+/// Half the last printed digit of the study's numbers (pp): its values are rounded to 0.1.
+const STUDY_ROUNDING: f64 = 0.05;
 
 /// Which side of zero a 95% interval lies on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,7 +102,7 @@ pub fn findings_table(
             let Some(ours) = ours.map(|e| e.scaled(100.0)) else {
                 continue;
             };
-            let inside = ours.lo - 0.05 <= study[0] && study[0] <= ours.hi + 0.05;
+            let inside = within(&ours, study[0]);
             t.push_row([
                 sc.label.to_string(),
                 format!("{scope} ({n})"),
@@ -108,6 +114,73 @@ pub fn findings_table(
             ]);
         }
     }
+    t
+}
+
+/// Whether the study's rounded value `x` lies in our interval (pp).
+fn within(ours: &Estimate, x: f64) -> bool {
+    ours.lo - STUDY_ROUNDING <= x && x <= ours.hi + STUDY_ROUNDING
+}
+
+/// Table 1 against the study: for every group with a study row and every domain it ran,
+/// ours − study in J/L/V (pp), each marked `*` where the study's value lies outside our 95%
+/// interval (paired environment bootstrap over the domain's conditions, percentile). The
+/// caption counts the cells inside.
+pub fn table1_vs_study(
+    groups: &BTreeMap<String, GroupOutcomes>,
+    resamples: usize,
+    seed: u64,
+) -> Table {
+    let mut rows = Vec::new();
+    let (mut inside, mut cells) = (0, 0);
+    let mut order: Vec<&String> = groups.keys().collect();
+    order.sort_by_key(|g| study_order(g));
+    for g in order {
+        let Some(study) = study_row(g) else {
+            continue;
+        };
+        let o = &groups[g];
+        let mut row = vec![label(g)];
+        for (d, sv) in Domain::ALL.iter().zip(study.jlv) {
+            let keys: Vec<_> = o.by_condition.keys().filter(|k| k.0 == *d).collect();
+            if keys.is_empty() {
+                row.push("–".into());
+                continue;
+            }
+            let plan = BootstrapPlan::new(&vec![*d as usize; keys.len()], resamples, seed);
+            let columns: Vec<Vec<f64>> = (0..3)
+                .map(|m| keys.iter().map(|k| o.by_condition[*k][m]).collect())
+                .collect();
+            let refs: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
+            let cell: Vec<String> = plan
+                .mean_cis(&refs, 0.95)
+                .into_iter()
+                .zip(sv)
+                .map(|(e, x)| {
+                    let e = e.scaled(100.0);
+                    cells += 1;
+                    let ok = within(&e, x);
+                    inside += ok as usize;
+                    format!(
+                        "{}{}",
+                        fmt_signed(e.point - x, 1),
+                        if ok { "" } else { "*" }
+                    )
+                })
+                .collect();
+            row.push(cell.join("/"));
+        }
+        rows.push(row);
+    }
+    let mut t = Table::new(
+        "Table 1 against the study: ours − study (pp), J/L/V",
+        format!(
+            "`*`: the study's value lies outside our 95% interval (±0.05 pp for its rounding); {inside} of {cells} cells lie inside. Ours: per domain, environment bootstrap over its conditions, {resamples} resamples, seed {seed}; not multiplicity adjusted."
+        ),
+        ["Method", "ID", "Geometry OOD", "Physics OOD", "Combined OOD"],
+    );
+    t.label = "tab:control-vs-study".into();
+    t.rows = rows;
     t
 }
 
@@ -170,5 +243,18 @@ mod tests {
         assert_eq!(t.rows[0][5], "no");
         assert_eq!(t.rows[0][6], "holds");
         assert_eq!(t.rows[1][6], "excludes 0 here only");
+
+        // Table 1: Model+G at J 100 % against the study's 93.3 % ID: +6.7, outside a
+        // degenerate interval; L 100 against 100: inside. Domains not run print `–`.
+        let t1 = table1_vs_study(&groups, 200, 7);
+        assert_eq!(t1.rows.len(), 2, "{t1:?}");
+        assert_eq!(t1.rows[0][0], "Model+guard");
+        assert_eq!(t1.rows[0][1], "+6.7*/0.0/-6.7*");
+        assert_eq!(t1.rows[0][3], "–");
+        assert!(
+            t1.caption.contains("4 of 12 cells lie inside"),
+            "{}",
+            t1.caption
+        );
     }
 }

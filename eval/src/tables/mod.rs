@@ -22,7 +22,7 @@ pub mod study;
 mod table1;
 
 pub use contrasts::{contrast, contrast_table, headline, Contrast};
-pub use findings::findings_table;
+pub use findings::{findings_table, table1_vs_study};
 pub use seeds::seed_table;
 pub use study::{StudyContrast, StudyRow, STUDY_CONTRASTS, STUDY_TABLE1};
 pub use table1::table1;
@@ -111,7 +111,8 @@ fn domain_mean(g: &GroupOutcomes, d: Domain) -> Option<[f64; 3]> {
 
 /// Table 1 and the contrasts (Table 3) from records, written as `table1.*` and
 /// `contrasts.*` (md, csv, tex) into `out` with the seed table (`seeds.*`) and, when
-/// `comparable`, the study's findings (`findings.*`, [`findings`]); returns Tables 1 and 3. The contrasts are the study's ten
+/// `comparable`, the study's findings (`findings.*`) and Table 1's differences from the study
+/// (`table1_vs_study.*`, both [`findings`]); returns Tables 1 and 3. The contrasts are the study's ten
 /// where both groups ran, and with `extra` every method against script, FFB and the
 /// reactive bases too. The study's rows and columns are shown beside ours only when
 /// `comparable` (the study's conditions and training budgets).
@@ -158,8 +159,16 @@ pub fn write_table_files(
         resamples,
         crate::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
     );
+    let vs_study = table1_vs_study(
+        &groups,
+        resamples,
+        crate::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
+    );
     if comparable && !findings.rows.is_empty() {
         files.push(("findings", &findings));
+    }
+    if comparable && !vs_study.rows.is_empty() {
+        files.push(("table1_vs_study", &vs_study));
     }
     for (name, t) in files {
         crate::report::write_atomic(out.join(format!("{name}.md")), t.to_markdown().as_bytes())?;
