@@ -3,7 +3,7 @@ use anyhow::Result;
 use clap::{Args, Subcommand};
 use serde_json::{json, Value};
 use std::time::Instant;
-use vtlift_sim::backend::BackendKind;
+use vtlift_sim::backend::{BackendKind, Engine};
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, RunOptions};
 use vtlift_sim::{experiments, policy, Sim};
@@ -30,6 +30,10 @@ enum BenchWhat {
         /// Timed hold actions per engine.
         #[arg(long, default_value_t = 200)]
         actions: usize,
+        /// rapier settings (JSON, any subset of `RapierParams`) for the rapier run; the
+        /// MuJoCo run is robosuite's scene.
+        #[arg(long, value_name = "FILE")]
+        rapier_params: Option<std::path::PathBuf>,
     },
     /// Full environment throughput: physics + controller + 64 × 64 render, protocol episodes.
     Env {
@@ -39,6 +43,10 @@ enum BenchWhat {
         /// Episodes per engine (150 actions each).
         #[arg(long, default_value_t = 2)]
         episodes: usize,
+        /// rapier settings (JSON, any subset of `RapierParams`) for the rapier run; the
+        /// MuJoCo run is robosuite's scene.
+        #[arg(long, value_name = "FILE")]
+        rapier_params: Option<std::path::PathBuf>,
     },
     /// Statistics: the paired bootstrap of Tables 1 and 3 (34 policies × 120 conditions),
     /// the count-matrix GEMM against the loop over draws, in the same sitting.
@@ -178,16 +186,22 @@ fn timed<T>(f: impl FnOnce() -> Result<T>) -> Result<(T, f64, Option<f64>)> {
     Ok((out, wall, cpu))
 }
 
-fn engines() -> Vec<BackendKind> {
-    let mut v = vec![BackendKind::Rapier];
-    if cfg!(feature = "mujoco") {
-        v.push(BackendKind::Mujoco);
+/// rapier with the settings of `file` (default: the study's), then MuJoCo where built in.
+fn engines(file: Option<&std::path::Path>) -> Result<Vec<Engine>> {
+    let mut rapier = Engine::from(BackendKind::Rapier);
+    if let Some(f) = file {
+        rapier.rapier = vtlift_sim::backend::rapier::RapierParams::from_file(f)?;
     }
-    v
+    let mut v = vec![rapier];
+    if cfg!(feature = "mujoco") {
+        v.push(BackendKind::Mujoco.into());
+    }
+    Ok(v)
 }
 
-fn bench_sim(kind: BackendKind, actions: usize) -> Result<Value> {
-    let mut sim = Sim::new(kind)?;
+fn bench_sim(engine: Engine, actions: usize) -> Result<Value> {
+    let kind = engine.kind;
+    let mut sim = Sim::new(engine)?;
     let c = vtlift_sim::condition::study_test_conditions()[0].clone();
     // Untimed: approach and close, so the timed part holds a box with both fingers.
     experiments::approach(&mut sim, &c)?;
@@ -216,8 +230,8 @@ fn bench_sim(kind: BackendKind, actions: usize) -> Result<Value> {
 }
 
 /// Actions per wall second and per CPU second of whole rendered FFB episodes.
-fn bench_env(kind: BackendKind, episodes: usize) -> Result<(f64, Option<f64>)> {
-    let mut env = LiftEnv::new(kind, true)?;
+fn bench_env(engine: Engine, episodes: usize) -> Result<(f64, Option<f64>)> {
+    let mut env = LiftEnv::new(engine, true)?;
     let conds = vtlift_sim::condition::study_test_conditions();
     let ((), wall, cpu) = timed(|| {
         for c in conds.iter().take(episodes) {
@@ -276,11 +290,17 @@ fn bench_stats(repeats: usize) -> Value {
 pub fn run(args: BenchArgs) -> Result<()> {
     match args.what {
         BenchWhat::Stats { json, repeats } => print_json(&bench_stats(repeats), json),
-        BenchWhat::Sim { json, actions } => {
+        BenchWhat::Sim {
+            json,
+            actions,
+            rapier_params,
+        } => {
             let mut out = serde_json::Map::new();
+            let engines = engines(rapier_params.as_deref())?;
+            out.insert("rapier_params".into(), json!(engines[0].rapier));
             let mut per = Vec::new();
-            for k in engines() {
-                per.push(bench_sim(k, actions)?);
+            for e in engines {
+                per.push(bench_sim(e, actions)?);
             }
             let rapier = per[0].clone();
             out.insert("substeps_per_s".into(), rapier["substeps_per_s"].clone());
@@ -306,13 +326,20 @@ pub fn run(args: BenchArgs) -> Result<()> {
             out.insert("note".into(), json!("substeps include the OSC torque computation; the MuJoCo reference is a bare mj_step"));
             print_json(&Value::Object(out), json)
         }
-        BenchWhat::Env { json, episodes } => {
+        BenchWhat::Env {
+            json,
+            episodes,
+            rapier_params,
+        } => {
             let mut out = serde_json::Map::new();
-            let (r, rc) = bench_env(BackendKind::Rapier, episodes)?;
+            let mut engines = engines(rapier_params.as_deref())?.into_iter();
+            let rapier = engines.next().expect("rapier is always there");
+            out.insert("rapier_params".into(), json!(rapier.rapier));
+            let (r, rc) = bench_env(rapier, episodes)?;
             out.insert("rapier_actions_per_s".into(), json!(r));
             out.insert("rapier_actions_per_cpu_s".into(), json!(rc));
-            if cfg!(feature = "mujoco") {
-                let (m, mc) = bench_env(BackendKind::Mujoco, episodes)?;
+            if let Some(mujoco) = engines.next() {
+                let (m, mc) = bench_env(mujoco, episodes)?;
                 out.insert("mujoco_actions_per_s".into(), json!(m));
                 out.insert("mujoco_actions_per_cpu_s".into(), json!(mc));
             }

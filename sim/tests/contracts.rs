@@ -204,11 +204,27 @@ fn squeeze_normal_force_equals_the_actuator_force(kind: BackendKind) {
     }
 }
 
-fn a_lifted_box_hangs_on_finger_friction_and_rises_with_the_gripper(kind: BackendKind) {
+/// The lift contract with the pads as impulse-jointed bodies (issue 21's rejected speed-up,
+/// kept reproducible: `sim/PROFILE.md`): the same physics within the same tolerances.
+#[test]
+fn impulse_jointed_pads_keep_the_lift_contract() {
+    use vtlift_sim::backend::rapier::{PadJoint, RapierParams};
+    a_lifted_box_hangs_on_finger_friction_and_rises_with_the_gripper(backend::Engine {
+        kind: BackendKind::Rapier,
+        rapier: RapierParams {
+            pad_joint: PadJoint::Impulse,
+            ..RapierParams::default()
+        },
+    });
+}
+
+fn a_lifted_box_hangs_on_finger_friction_and_rises_with_the_gripper(
+    engine: impl Into<backend::Engine>,
+) {
     // Legacy cube, μ = 0.75, cap 12 N, lifted 0.10 m: Σ t1 shear of both fingers = m g within 2%
     // (t1 is world up made perpendicular to the closing axis), and the box rises with the grip
     // site within 2 mm.
-    let mut sim = Sim::new(kind).unwrap();
+    let mut sim = Sim::new(engine).unwrap();
     let c = condition(LEGACY, 0.12, 0.75, 12.0);
     let trace = experiments::lift(&mut sim, &c, 15, 0.10, 30).unwrap();
     let before = &trace[14];

@@ -2,7 +2,7 @@
 //! module for the model).
 use super::super::collision::{self, Class};
 use super::super::{Backend, CubeContact, Partner};
-use super::{HullMount, RapierParams};
+use super::{HullMount, PadJoint, RapierParams};
 use crate::error::{check_finite, Result, SimError};
 use crate::robot::description::{GeomShape, JointKind, RobotDescription};
 use crate::robot::RobotModel;

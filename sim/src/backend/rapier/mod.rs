@@ -54,6 +54,26 @@ pub enum HullMount {
     Pad,
 }
 
+/// How each sprung pad is joined to its finger (issue 21: the multibody's size is rapier's
+/// main cost).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PadJoint {
+    /// A prismatic link of the robot's multibody with an implicit spring (an 11-dof tree).
+    #[default]
+    Multibody,
+    /// A free body held by an impulse joint (prismatic, force-based position motor as the
+    /// spring): the multibody keeps the 9 arm and finger dofs, and pad–box contacts become
+    /// rigid-body constraints.
+    Impulse,
+}
+
+impl PadJoint {
+    fn is_multibody(&self) -> bool {
+        *self == PadJoint::Multibody
+    }
+}
+
 /// Solver settings of the rapier backend; the defaults are what the study presets use.
 ///
 /// As a file (`--rapier-params FILE`, JSON): any subset of the fields, the rest default;
@@ -100,6 +120,11 @@ pub struct RapierParams {
     pub prediction_distance: f64,
     /// Which body carries each finger's collision hull (default `finger`, as robosuite).
     pub hull_mount: HullMount,
+    /// How the pads are joined (default `multibody`; an experiment of issue 21). Left out of
+    /// the serialised settings at its default, so the physics hash of every result made
+    /// before the field existed stands.
+    #[serde(skip_serializing_if = "PadJoint::is_multibody")]
+    pub pad_joint: PadJoint,
 }
 
 impl RapierParams {
@@ -182,6 +207,7 @@ impl Default for RapierParams {
             pad_damping: 300.0,
             prediction_distance: 0.002,
             hull_mount: HullMount::Finger,
+            pad_joint: PadJoint::Multibody,
         }
     }
 }
@@ -210,5 +236,13 @@ mod tests {
         let d = RapierParams::default();
         let back = RapierParams::from_json(&serde_json::to_string(&d).unwrap(), "d").unwrap();
         assert_eq!(back, d);
+        // `pad_joint` at its default is not written: the serialised settings, hashed into
+        // every result's physics fingerprint, are those of the results made before it.
+        assert!(!serde_json::to_string(&d).unwrap().contains("pad_joint"));
+        let i = RapierParams::from_json(r#"{"pad_joint": "impulse"}"#, "f").unwrap();
+        assert_eq!(i.pad_joint, PadJoint::Impulse);
+        let text = serde_json::to_string(&i).unwrap();
+        assert!(text.contains(r#""pad_joint":"impulse""#), "{text}");
+        assert_eq!(RapierParams::from_json(&text, "i").unwrap(), i);
     }
 }

@@ -309,6 +309,20 @@ impl RapierBackend {
             }
             let parent = handles[g_parent].expect("group root has a body");
             let child = handles[j.child].expect("movable-joint child is a group root");
+            if pad && self.params.pad_joint == PadJoint::Impulse {
+                // The spring as a force-based position motor (N/m, N s/m) toward the welded pose.
+                let joint = b
+                    .motor_model(JointAxis::LinX, MotorModel::ForceBased)
+                    .motor_position(
+                        JointAxis::LinX,
+                        0.0,
+                        self.params.pad_stiffness as f32,
+                        self.params.pad_damping as f32,
+                    )
+                    .build();
+                pw.impulse_joints.insert(parent, child, joint, true);
+                continue;
+            }
             pw.multibody_joints
                 .insert(parent, child, b.build(), true)
                 .ok_or_else(|| SimError::Engine {
