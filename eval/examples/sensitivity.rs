@@ -4,7 +4,9 @@
 //! noise floor: no comparison with another engine (or with the study) can agree better on
 //! them. Outcomes that do not flip make a disagreement with the study a difference of
 //! model, not of round-off; the 0.1 mm row shows the scale at which a model difference
-//! starts to flip outcomes. Results: `sim/CALIBRATION.md`, "How sensitive the outcomes are".
+//! starts to flip outcomes. The last row changes no condition but when observations are
+//! made: robosuite's `lite_physics` timing (one substep stale, `LiftEnv::set_lite_observations`)
+//! against ours (current). Results: `sim/CALIBRATION.md`, "How sensitive the outcomes are".
 //!
 //! Usage (the MuJoCo rows need `--features mujoco` after `eval "$(bash scripts/get_mujoco.sh)"`):
 //! `cargo run --release --features mujoco -p vtlift-eval --example sensitivity -- \
@@ -23,8 +25,10 @@ fn run(
     conds: &[vtlift_sim::condition::Condition],
     methods: &[&str],
     dx: f64,
+    lite: bool,
 ) -> Result<Vec<([bool; 3], f64)>> {
     let mut env = LiftEnv::new(kind, false)?;
+    env.set_lite_observations(lite);
     let mut out = Vec::new();
     for m in methods {
         for c in conds {
@@ -64,18 +68,23 @@ fn main() -> Result<()> {
         conds.len(),
         methods.len()
     );
-    println!("| engine | shift | J flips | L flips | V flips | median \\|Δpeak\\| (N) | max \\|Δpeak\\| (N) |");
+    println!("| engine | change | J flips | L flips | V flips | median \\|Δpeak\\| (N) | max \\|Δpeak\\| (N) |");
     println!("|---|---|---:|---:|---:|---:|---:|");
     for kind in [BackendKind::Rapier, BackendKind::Mujoco] {
-        let base = match run(kind, &conds, &methods, 0.0) {
+        let base = match run(kind, &conds, &methods, 0.0, false) {
             Ok(b) => b,
             Err(e) => {
                 println!("| {} | SKIPPED: {e} | | | | | |", kind.name());
                 continue;
             }
         };
-        for (label, dx) in [("1 nm", 1e-9), ("1 µm", 1e-6), ("0.1 mm", 1e-4)] {
-            let moved = run(kind, &conds, &methods, dx)?;
+        for (label, dx, lite) in [
+            ("1 nm", 1e-9, false),
+            ("1 µm", 1e-6, false),
+            ("0.1 mm", 1e-4, false),
+            ("lite_physics observations", 0.0, true),
+        ] {
+            let moved = run(kind, &conds, &methods, dx, lite)?;
             let mut flips = [0usize; 3];
             let mut dpeak: Vec<f64> = Vec::new();
             for (a, b) in base.iter().zip(&moved) {

@@ -8,7 +8,7 @@ use crate::condition::Condition;
 use crate::error::{check_finite, Result, SimError};
 use crate::protocol::{self, script::Script};
 use crate::render::Renderer;
-use crate::sim::{Sim, Substep};
+use crate::sim::{Sim, Snapshot, Substep};
 use crate::{scene, view};
 use serde::{Deserialize, Serialize};
 
@@ -106,6 +106,7 @@ pub struct LiftEnv {
     script: Option<Script>,
     t: usize,
     prev_rel_z: f64,
+    lite_observations: bool,
 }
 
 impl LiftEnv {
@@ -128,6 +129,27 @@ impl LiftEnv {
             script: None,
             t: 0,
             prev_rel_z: 0.0,
+            lite_observations: false,
+        }
+    }
+
+    /// Observations as robosuite's `lite_physics` makes them (on) or of the current state
+    /// (off, the default and what behaviour version 2 records): with it on, everything an
+    /// observation derives from body positions or velocities — the grip-site and hand pose,
+    /// the box pose, velocity and height, slip, success, the reward and the camera image —
+    /// comes from the state before the action's last substep ([`Sim::before_last_substep`]);
+    /// the finger joint positions and the tactile reading are current, as in robosuite. An
+    /// experiment of issue 18 (`eval/examples/observation_timing.rs`); the OSC is unaffected
+    /// (robosuite's `mj_step1` refreshes its inputs every substep).
+    pub fn set_lite_observations(&mut self, on: bool) {
+        self.lite_observations = on;
+    }
+
+    /// The state observations are made of (see [`Self::set_lite_observations`]).
+    fn observed(&self) -> Snapshot {
+        match (self.lite_observations, self.sim.before_last_substep()) {
+            (true, Some(s)) => *s,
+            _ => self.sim.snapshot(),
         }
     }
 
@@ -168,8 +190,17 @@ impl LiftEnv {
     }
 
     fn rel_z(&self) -> f64 {
-        self.sim.backend().cube_pose().translation.vector.z
-            - self.sim.grip_site_pose().translation.vector.z
+        let s = self.observed();
+        s.cube_pose.translation.vector.z - self.site_pose(&s.qpos).translation.vector.z
+    }
+
+    fn site_pose(&self, q: &[f64; 9]) -> nalgebra::Isometry3<f64> {
+        let link = self
+            .sim
+            .model()
+            .link_index(scene::GRIP_SITE_LINK)
+            .expect("checked");
+        *self.sim.model().kinematics(q).pose(link)
     }
 
     /// Actions executed so far (the index of the next action).
@@ -228,8 +259,9 @@ impl LiftEnv {
         check_finite("action", action)?;
         self.sim.step_action(action, on_substep)?;
         self.t += 1;
-        let eef = self.sim.grip_site_pose().translation.vector;
-        let cube = self.sim.backend().cube_pose().translation.vector;
+        let s = self.observed();
+        let eef = self.site_pose(&s.qpos).translation.vector;
+        let cube = s.cube_pose.translation.vector;
         let reward = self.native_reward(&eef, &cube);
         Ok(self.observe(reward))
     }
@@ -258,12 +290,12 @@ impl LiftEnv {
         let Some(cond) = self.condition.as_ref() else {
             return false;
         };
+        let s = self.observed();
         self.scene_buf.clear();
         self.scene_buf.extend_from_slice(&self.statics);
-        let kin = self.sim.kinematics();
+        let kin = self.sim.model().kinematics(&s.qpos);
         view::push_robot(self.sim.model(), &kin, &mut self.scene_buf);
-        self.scene_buf
-            .push(view::cube_primitive(cond, self.sim.backend().cube_pose()));
+        self.scene_buf.push(view::cube_primitive(cond, s.cube_pose));
         true
     }
 
@@ -293,9 +325,10 @@ impl LiftEnv {
     fn observe(&mut self, reward: f64) -> Observation {
         let i = self.t;
         let rgb = self.render();
+        let seen = self.observed();
         let sim = &self.sim;
         let tac = *sim.tactile();
-        let kin = sim.kinematics();
+        let kin = sim.model().kinematics(&seen.qpos);
         let site = kin
             .pose(
                 sim.model()
@@ -310,10 +343,10 @@ impl LiftEnv {
         let q = sim.backend().qpos();
         let hq = hand.quaternion().coords; // (x, y, z, w)
         let proprio = [site.x, site.y, site.z, hq.x, hq.y, hq.z, hq.w, q[7], q[8]];
-        let cube = sim.backend().cube_pose();
+        let cube = seen.cube_pose;
         let cq = cube.rotation.quaternion().coords;
         let c = cube.translation.vector;
-        let (w, v) = sim.backend().cube_velocity();
+        let (w, v) = seen.cube_velocity;
         let rel = c.z - site.z;
         let slip = i > 0
             && (tac.contact[0] || tac.contact[1])
@@ -324,7 +357,7 @@ impl LiftEnv {
             rgb,
             tactile: tac.values,
             proprio,
-            height: sim.cube_height(),
+            height: c.z - self.condition.as_ref().map_or(0.0, |c| c.cube_init[2]),
             support: tac.support_force > SUPPORT_THRESHOLD_N,
             support_force: tac.support_force,
             contact: tac.contact,

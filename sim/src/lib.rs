@@ -38,4 +38,4 @@ pub mod urdf;
 pub mod view;
 
 pub use error::{Result, SimError};
-pub use sim::{Sim, Substep};
+pub use sim::{Sim, Snapshot, Substep};

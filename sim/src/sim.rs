@@ -30,6 +30,18 @@ pub struct Substep {
     pub cube_z_m: f64,
 }
 
+/// The state an engine's positions and velocities had at one instant: what robosuite's
+/// `lite_physics` observations read after an action (see [`Sim::before_last_substep`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Snapshot {
+    /// Joint positions (rad, m) in dof order.
+    pub qpos: [f64; 9],
+    /// Box pose (world).
+    pub cube_pose: Isometry3<f64>,
+    /// Box (angular rad/s, linear m/s) velocity, world.
+    pub cube_velocity: (Vector3<f64>, Vector3<f64>),
+}
+
 /// The robot, its controller and a physics backend.
 pub struct Sim {
     backend: Box<dyn Backend>,
@@ -44,6 +56,7 @@ pub struct Sim {
     peak: [f64; 2],
     condition: Option<Condition>,
     actions: usize,
+    before_last: Option<Snapshot>,
 }
 
 impl Sim {
@@ -101,6 +114,7 @@ impl Sim {
             peak: [0.0; 2],
             condition: None,
             actions: 0,
+            before_last: None,
         })
     }
 
@@ -122,6 +136,7 @@ impl Sim {
         self.peak = [0.0; 2];
         self.condition = Some(condition.clone());
         self.actions = 0;
+        self.before_last = None;
         Ok(())
     }
 
@@ -142,6 +157,9 @@ impl Sim {
         self.backend.set_finger_targets(self.gripper.targets())?;
         self.peak = [0.0; 2];
         for index in 0..scene::SUBSTEPS {
+            if index + 1 == scene::SUBSTEPS {
+                self.before_last = Some(self.snapshot());
+            }
             let s = self.substep(index)?;
             on_substep(&s);
         }
@@ -194,6 +212,25 @@ impl Sim {
         let kin = self.kinematics();
         self.pads
             .map(|(l, off)| (kin.pose(l) * off).translation.vector)
+    }
+
+    /// The engine's state now.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            qpos: self.backend.qpos(),
+            cube_pose: self.backend.cube_pose(),
+            cube_velocity: self.backend.cube_velocity(),
+        }
+    }
+
+    /// The state before the last substep of the last action (`None` before the first
+    /// action): where robosuite's observations are after an action with `lite_physics` (its
+    /// default), which calls no `mj_forward` after the last `mj_step2`: body positions come
+    /// from the kinematics `mj_step1` computed before the last integration (one 0.002 s
+    /// substep stale) and velocities from before it too; joint positions read `qpos`, which
+    /// is current.
+    pub fn before_last_substep(&self) -> Option<&Snapshot> {
+        self.before_last.as_ref()
     }
 
     /// The latest tactile reading (after the last substep).

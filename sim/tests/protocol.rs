@@ -135,3 +135,52 @@ fn rendering_does_not_change_the_physics() {
     };
     assert_eq!(run(true), run(false));
 }
+
+#[test]
+fn lite_physics_observations_are_one_substep_stale_and_change_no_physics() {
+    // Two environments on one condition and one action sequence: the lite one observes the
+    // state before each action's last substep (positions, box), the other the current state;
+    // the finger joint positions and the tactile reading are current in both, and the
+    // physics (what the next observation of either sees) is the same.
+    let c = study_test_conditions().remove(0);
+    let mut now = LiftEnv::new(BackendKind::Rapier, false).unwrap();
+    let mut lite = LiftEnv::new(BackendKind::Rapier, false).unwrap();
+    lite.set_lite_observations(true);
+    let (o0, l0) = (now.reset(&c).unwrap(), lite.reset(&c).unwrap());
+    assert_eq!(
+        o0, l0,
+        "obs[0] has no last substep: both are the reset state"
+    );
+    let a = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0];
+    for _ in 0..5 {
+        let (o, l) = (now.step(&a).unwrap(), lite.step(&a).unwrap());
+        let before = *lite.sim().before_last_substep().unwrap();
+        let site = lite
+            .sim()
+            .model()
+            .link_index(vtlift_sim::scene::GRIP_SITE_LINK)
+            .unwrap();
+        let p = lite
+            .sim()
+            .model()
+            .kinematics(&before.qpos)
+            .pose(site)
+            .translation
+            .vector;
+        assert_eq!(l.eef(), [p.x, p.y, p.z], "lite eef is the pre-substep site");
+        // The arm moves during a substep, so the two differ.
+        assert!(
+            (o.eef()[2] - l.eef()[2]).abs() > 1e-7,
+            "{} vs {}",
+            o.eef()[2],
+            l.eef()[2]
+        );
+        assert_eq!(
+            o.proprio[7..],
+            l.proprio[7..],
+            "finger qpos is current in both"
+        );
+        assert_eq!(o.tactile, l.tactile);
+        assert_eq!(now.sim().snapshot(), lite.sim().snapshot(), "same physics");
+    }
+}
