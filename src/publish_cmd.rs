@@ -96,7 +96,12 @@ pub fn publish(a: PublishArgs) -> Result<()> {
     pipeline::write_tables(&plan, &a.run_dir, &check)?;
     for f in table_files() {
         let (built, kept) = (check.join(&f), a.run_dir.join("eval").join(&f));
-        if std::fs::read(&built)? != std::fs::read(&kept).unwrap_or_default() {
+        // A table this run's kind does not make (the study's comparisons for a run that is
+        // not comparable) is absent from both.
+        if !built.exists() && !kept.exists() {
+            continue;
+        }
+        if std::fs::read(&built).unwrap_or_default() != std::fs::read(&kept).unwrap_or_default() {
             bail!(
                 "{}: eval/{f} does not follow from eval/episodes.jsonl (run `vtlift tables {}`)",
                 a.run_dir.display(),
@@ -143,7 +148,7 @@ pub fn publish(a: PublishArgs) -> Result<()> {
 }
 
 fn table_files() -> Vec<String> {
-    ["table1", "contrasts", "seeds"]
+    vtlift_eval::tables::TABLE_NAMES
         .iter()
         .flat_map(|t| ["md", "csv", "tex"].map(|x| format!("{t}.{x}")))
         .collect()

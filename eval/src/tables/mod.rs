@@ -27,6 +27,16 @@ pub use seeds::seed_table;
 pub use study::{StudyContrast, StudyRow, STUDY_CONTRASTS, STUDY_TABLE1};
 pub use table1::table1;
 
+/// The stem of every table file [`write_table_files`] may write (each as md, csv and tex);
+/// `table1_vs_study` and `findings` only for a run comparable with the study.
+pub const TABLE_NAMES: [&str; 5] = [
+    "table1",
+    "table1_vs_study",
+    "contrasts",
+    "seeds",
+    "findings",
+];
+
 /// Per-condition seed-averaged outcomes of one group.
 #[derive(Clone, Debug, Default)]
 pub struct GroupOutcomes {
