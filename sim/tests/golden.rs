@@ -90,3 +90,51 @@ fn rapier_episodes_match_the_golden_hashes_of_this_behaviour_version() {
 fn mujoco_episodes_match_the_golden_hashes_of_this_behaviour_version() {
     check(BackendKind::Mujoco);
 }
+
+/// Each engine's physics fingerprint at its default settings (`Sim::physics_sha256`: the
+/// engine's version and serialised settings, and the robot description). It is part of every
+/// record's provenance key and of every recording, so when it changes every stored result,
+/// model and carried run is recomputed: that must be a decision, not the side effect of a new
+/// settings field (which skips serialising at its default, see `RapierParams::pad_joint`).
+const GOLDEN_PHYSICS: &[(&str, &str)] = &[
+    (
+        "rapier",
+        "7c67b99ebc9fd1177f02612b8e7b2748fd5b7b01e215df7a785dc53c644c6610",
+    ),
+    (
+        "mujoco",
+        "3c4a6a4e7d8e941af8c3b5d7178a6e5a010cb507645cabe1854d13620c25c265",
+    ),
+];
+
+fn check_physics(backend: BackendKind) {
+    let now = vtlift_sim::Sim::new(backend)
+        .expect("simulator")
+        .physics_sha256();
+    let pinned = GOLDEN_PHYSICS
+        .iter()
+        .find(|g| g.0 == backend.name())
+        .expect("pinned")
+        .1;
+    assert_eq!(
+        now,
+        pinned,
+        "{}'s physics fingerprint changed: every stored result and model of this engine will be \
+         recomputed. If that is intended, pin the new value here (and say why in the commit).",
+        backend.name()
+    );
+}
+
+#[test]
+fn rapier_physics_fingerprint_is_pinned() {
+    check_physics(BackendKind::Rapier);
+}
+
+#[test]
+#[cfg_attr(
+    not(feature = "mujoco"),
+    ignore = "needs --features mujoco (MuJoCo 3.3.7; see scripts/get_mujoco.sh)"
+)]
+fn mujoco_physics_fingerprint_is_pinned() {
+    check_physics(BackendKind::Mujoco);
+}
