@@ -139,7 +139,7 @@ impl LiftEnv {
     /// the box pose, velocity and height, slip, success, the reward and the camera image —
     /// comes from the state before the action's last substep ([`Sim::before_last_substep`]);
     /// the finger joint positions and the tactile reading are current, as in robosuite. An
-    /// experiment of issue 18 (`eval/examples/observation_timing.rs`); the OSC is unaffected
+    /// experiment of issue 18 (`eval/examples/sensitivity.rs`); the OSC is unaffected
     /// (robosuite's `mj_step1` refreshes its inputs every substep).
     pub fn set_lite_observations(&mut self, on: bool) {
         self.lite_observations = on;
@@ -191,16 +191,7 @@ impl LiftEnv {
 
     fn rel_z(&self) -> f64 {
         let s = self.observed();
-        s.cube_pose.translation.vector.z - self.site_pose(&s.qpos).translation.vector.z
-    }
-
-    fn site_pose(&self, q: &[f64; 9]) -> nalgebra::Isometry3<f64> {
-        let link = self
-            .sim
-            .model()
-            .link_index(scene::GRIP_SITE_LINK)
-            .expect("checked");
-        *self.sim.model().kinematics(q).pose(link)
+        s.cube_pose.translation.vector.z - self.sim.grip_site_pose_at(&s.qpos).translation.vector.z
     }
 
     /// Actions executed so far (the index of the next action).
@@ -260,7 +251,7 @@ impl LiftEnv {
         self.sim.step_action(action, on_substep)?;
         self.t += 1;
         let s = self.observed();
-        let eef = self.site_pose(&s.qpos).translation.vector;
+        let eef = self.sim.grip_site_pose_at(&s.qpos).translation.vector;
         let cube = s.cube_pose.translation.vector;
         let reward = self.native_reward(&eef, &cube);
         Ok(self.observe(reward))

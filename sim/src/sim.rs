@@ -255,7 +255,12 @@ impl Sim {
 
     /// World pose of the grip site (robosuite `robot0_eef_pos` and the site frame).
     pub fn grip_site_pose(&self) -> Isometry3<f64> {
-        *self.kinematics().pose(self.site)
+        self.grip_site_pose_at(&self.backend.qpos())
+    }
+
+    /// World pose of the grip site at joint positions `q` (e.g. an earlier [`Snapshot`]'s).
+    pub fn grip_site_pose_at(&self, q: &[f64; 9]) -> Isometry3<f64> {
+        *self.model.kinematics(q).pose(self.site)
     }
 
     /// Linear velocity of the grip site (m/s, world).

@@ -121,9 +121,9 @@ fn domain_mean(g: &GroupOutcomes, d: Domain) -> Option<[f64; 3]> {
 
 /// Table 1 and the contrasts (Table 3) from records, written as `table1.*` and
 /// `contrasts.*` (md, csv, tex) into `out` with the seed table (`seeds.*`) and, when
-/// `comparable`, the study's findings (`findings.*`) and Table 1's differences from the study
-/// (`table1_vs_study.*`, both [`findings`]); returns Tables 1 and 3. The contrasts are the study's ten
-/// where both groups ran, and with `extra` every method against script, FFB and the
+/// `comparable`, the study's findings (`findings.*`) and Table 1's differences from the
+/// study (`table1_vs_study.*`, both [`findings`]); returns Tables 1 and 3. The contrasts are
+/// the study's ten where both groups ran, and with `extra` every method against script, FFB and the
 /// reactive bases too. The study's rows and columns are shown beside ours only when
 /// `comparable` (the study's conditions and training budgets).
 pub fn write_table_files(
@@ -162,24 +162,17 @@ pub fn write_table_files(
         t3.drop_columns("study");
     }
     let seeds = seed_table(records);
-    let mut files = vec![("table1", &t1), ("contrasts", &t3), ("seeds", &seeds)];
-    // The findings compare with the study, so only a comparable run has them.
-    let findings = findings_table(
-        &groups,
-        resamples,
-        crate::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
-    );
-    let vs_study = table1_vs_study(
-        &groups,
-        resamples,
-        crate::stats::bootstrap::STUDY_BOOTSTRAP_SEED,
-    );
-    if comparable && !findings.rows.is_empty() {
-        files.push(("findings", &findings));
+    // The findings compare with the study, so only a comparable run computes them.
+    let mut beside_study = Vec::new();
+    if comparable {
+        let seed = crate::stats::bootstrap::STUDY_BOOTSTRAP_SEED;
+        beside_study.push(("findings", findings_table(&groups, resamples, seed)));
+        beside_study.push(("table1_vs_study", table1_vs_study(&groups, resamples, seed)));
+        beside_study.retain(|(_, t)| !t.rows.is_empty());
     }
-    if comparable && !vs_study.rows.is_empty() {
-        files.push(("table1_vs_study", &vs_study));
-    }
+    let files = [("table1", &t1), ("contrasts", &t3), ("seeds", &seeds)]
+        .into_iter()
+        .chain(beside_study.iter().map(|(n, t)| (*n, t)));
     for (name, t) in files {
         crate::report::write_atomic(out.join(format!("{name}.md")), t.to_markdown().as_bytes())?;
         crate::report::write_atomic(out.join(format!("{name}.csv")), t.to_csv().as_bytes())?;
