@@ -217,7 +217,11 @@ fn readme(run_dir: &Path, stages: &StagesFile, command: &str, files: &[String]) 
                 t.machine.cores,
                 t.machine.simd,
                 t.threads,
-                fmt_duration(t.wall_s),
+                if t.stopped {
+                    format!("{} (stopped; last heartbeat)", fmt_duration(t.wall_s))
+                } else {
+                    fmt_duration(t.wall_s)
+                },
                 t.finished.join(", ")
             );
         }

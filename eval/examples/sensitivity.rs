@@ -5,8 +5,9 @@
 //! them. Outcomes that do not flip make a disagreement with the study a difference of
 //! model, not of round-off; the 0.1 mm row shows the scale at which a model difference
 //! starts to flip outcomes. The last row changes no condition but when observations are
-//! made: robosuite's `lite_physics` timing (one substep stale, `LiftEnv::set_lite_observations`)
-//! against ours (current). Results: `sim/CALIBRATION.md`, "How sensitive the outcomes are".
+//! made: the default, robosuite's `lite_physics` timing (one substep stale,
+//! `LiftEnv::set_lite_observations`), against observations of the current state (behaviour
+//! versions 1 and 2). Results: `sim/CALIBRATION.md`, "How sensitive the outcomes are".
 //!
 //! Usage (the MuJoCo rows need `--features mujoco` after `eval "$(bash scripts/get_mujoco.sh)"`):
 //! `cargo run --release --features mujoco -p vtlift-eval --example sensitivity -- \
@@ -25,10 +26,12 @@ fn run(
     conds: &[vtlift_sim::condition::Condition],
     methods: &[&str],
     dx: f64,
-    lite: bool,
+    current_state_observations: bool,
 ) -> Result<Vec<([bool; 3], f64)>> {
     let mut env = LiftEnv::new(kind, false)?;
-    env.set_lite_observations(lite);
+    if current_state_observations {
+        env.set_lite_observations(false);
+    }
     let mut out = Vec::new();
     for m in methods {
         for c in conds {
@@ -78,13 +81,13 @@ fn main() -> Result<()> {
                 continue;
             }
         };
-        for (label, dx, lite) in [
+        for (label, dx, current) in [
             ("1 nm", 1e-9, false),
             ("1 µm", 1e-6, false),
             ("0.1 mm", 1e-4, false),
-            ("lite_physics observations", 0.0, true),
+            ("current-state observations", 0.0, true),
         ] {
-            let moved = run(kind, &conds, &methods, dx, lite)?;
+            let moved = run(kind, &conds, &methods, dx, current)?;
             let mut flips = [0usize; 3];
             let mut dpeak: Vec<f64> = Vec::new();
             for (a, b) in base.iter().zip(&moved) {

@@ -129,18 +129,19 @@ impl LiftEnv {
             script: None,
             t: 0,
             prev_rel_z: 0.0,
-            lite_observations: false,
+            lite_observations: true,
         }
     }
 
-    /// Observations as robosuite's `lite_physics` makes them (on) or of the current state
-    /// (off, the default and what behaviour version 2 records): with it on, everything an
+    /// Observations as robosuite's `lite_physics` makes them (on: the default, robosuite
+    /// 1.5.1's default and so the study's, and what behaviour version 3 records) or of the
+    /// current state (off; behaviour versions 1 and 2): with it on, everything an
     /// observation derives from body positions or velocities — the grip-site and hand pose,
     /// the box pose, velocity and height, slip, success, the reward and the camera image —
     /// comes from the state before the action's last substep ([`Sim::before_last_substep`]);
-    /// the finger joint positions and the tactile reading are current, as in robosuite. An
-    /// experiment of issue 18 (`eval/examples/sensitivity.rs`); the OSC is unaffected
-    /// (robosuite's `mj_step1` refreshes its inputs every substep).
+    /// the finger joint positions and the tactile reading are current, as in robosuite. The
+    /// OSC is unaffected (robosuite's `mj_step1` refreshes its inputs every substep). What
+    /// the choice moves: `sim/CALIBRATION.md`, "How sensitive the outcomes are".
     pub fn set_lite_observations(&mut self, on: bool) {
         self.lite_observations = on;
     }

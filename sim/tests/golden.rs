@@ -15,28 +15,28 @@ use vtlift_sim::episode::{run_episode, RunOptions};
 use vtlift_sim::provenance::BEHAVIOUR_VERSION;
 
 /// The behaviour version the hashes below belong to.
-const GOLDEN_VERSION: u32 = 2;
+const GOLDEN_VERSION: u32 = 3;
 
 /// (backend, method, episode id) → trajectory hash, at [`GOLDEN_VERSION`].
 const GOLDEN: &[(&str, &str, &str, &str)] = &[
-    ("rapier", "script", "id_000", "5a0ff55cc51b24eb"),
-    ("rapier", "ffb", "id_000", "0d9bb40c20d65038"),
+    ("rapier", "script", "id_000", "c3c57fdb42542980"),
+    ("rapier", "ffb", "id_000", "21e0e87fffd643f1"),
     (
         "rapier",
         "reactive-guard",
         "geometry_ood_000",
-        "f7a33c3aae7f35fa",
+        "31feee9e4d5cfbdd",
     ),
-    ("rapier", "ffb", "combined_ood_000", "25521c307033d987"),
-    ("mujoco", "script", "id_000", "ce692a9745317d16"),
-    ("mujoco", "ffb", "id_000", "46bf7c1c0f2ede9f"),
+    ("rapier", "ffb", "combined_ood_000", "01f93e5658ff7b2a"),
+    ("mujoco", "script", "id_000", "46a44b0234d21b0a"),
+    ("mujoco", "ffb", "id_000", "b6a399b0ccc137a1"),
     (
         "mujoco",
         "reactive-guard",
         "geometry_ood_000",
-        "a046800f84bf4e1f",
+        "6fc1a538f8e146a7",
     ),
-    ("mujoco", "ffb", "combined_ood_000", "fc43f9a46b3b7885"),
+    ("mujoco", "ffb", "combined_ood_000", "3010bd4d60b70321"),
 ];
 
 fn check(backend: BackendKind) {

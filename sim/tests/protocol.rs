@@ -144,6 +144,7 @@ fn lite_physics_observations_are_one_substep_stale_and_change_no_physics() {
     // physics (what the next observation of either sees) is the same.
     let c = study_test_conditions().remove(0);
     let mut now = LiftEnv::new(BackendKind::Rapier, false).unwrap();
+    now.set_lite_observations(false);
     let mut lite = LiftEnv::new(BackendKind::Rapier, false).unwrap();
     lite.set_lite_observations(true);
     let (o0, l0) = (now.reset(&c).unwrap(), lite.reset(&c).unwrap());

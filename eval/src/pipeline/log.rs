@@ -96,10 +96,16 @@ pub struct Sitting {
     pub machine: vtlift_models::Machine,
     /// Worker threads asked for (0: all cores).
     pub threads: usize,
-    /// Wall time until its last write of the log (s).
+    /// Wall time until its last write of the log (s); for a sitting that was stopped inside
+    /// a unit of work, until its last heartbeat (see [`Self::stopped`]).
     pub wall_s: f64,
     /// The stages it ran to completion (reused ones are not listed).
     pub finished: Vec<String>,
+    /// It ended without its last write of the log (killed, machine gone): its wall time is
+    /// that of its last heartbeat (`sitting.alive`, rewritten every minute while it ran),
+    /// adopted by the next sitting.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub stopped: bool,
 }
 
 impl StagesFile {
@@ -150,6 +156,90 @@ impl Sitting {
             threads,
             wall_s: 0.0,
             finished: Vec::new(),
+            stopped: false,
+        }
+    }
+}
+
+/// The heartbeat file of a running sitting, in the run folder.
+pub(crate) const HEARTBEAT_FILE: &str = "sitting.alive";
+/// How often the heartbeat is rewritten.
+const HEARTBEAT_PERIOD: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// What the heartbeat file holds: which sitting, and how long it had run.
+#[derive(Debug, Serialize, Deserialize)]
+struct Heartbeat {
+    started_utc: String,
+    wall_s: f64,
+}
+
+/// Rewrites the heartbeat of the sitting that started at `started_utc` (at `t0`) every
+/// minute until dropped; dropping it (the sitting ended and logged its own time) removes
+/// the file. The stage log's wall time is written only when a unit of work finishes, so a
+/// sitting stopped inside a long one (an hour of IQL) would otherwise be logged short.
+pub(crate) struct HeartbeatGuard {
+    path: PathBuf,
+    stop: std::sync::Arc<(std::sync::Mutex<bool>, std::sync::Condvar)>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl HeartbeatGuard {
+    pub fn start(out: &Path, started_utc: String, t0: Instant) -> Self {
+        let path = out.join(HEARTBEAT_FILE);
+        let stop = std::sync::Arc::new((std::sync::Mutex::new(false), std::sync::Condvar::new()));
+        let (p, st) = (path.clone(), stop.clone());
+        let thread = std::thread::spawn(move || loop {
+            let beat = Heartbeat {
+                started_utc: started_utc.clone(),
+                wall_s: t0.elapsed().as_secs_f64(),
+            };
+            let text = serde_json::to_string(&beat).expect("a heartbeat serialises");
+            // A lost beat only makes a stopped sitting's time a minute shorter.
+            let _ = write_atomic(&p, text.as_bytes());
+            let (lock, cv) = &*st;
+            let stopped = lock.lock().unwrap_or_else(|e| e.into_inner());
+            let (stopped, _) = cv
+                .wait_timeout_while(stopped, HEARTBEAT_PERIOD, |s| !*s)
+                .unwrap_or_else(|e| e.into_inner());
+            if *stopped {
+                return;
+            }
+        });
+        HeartbeatGuard {
+            path,
+            stop,
+            thread: Some(thread),
+        }
+    }
+}
+
+impl Drop for HeartbeatGuard {
+    fn drop(&mut self) {
+        let (lock, cv) = &*self.stop;
+        *lock.lock().unwrap_or_else(|e| e.into_inner()) = true;
+        cv.notify_all();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+impl StagesFile {
+    /// Gives the last sitting the wall time of its heartbeat in `out` when the heartbeat is
+    /// that sitting's and longer than what it logged (it was stopped inside a unit of work).
+    pub fn adopt_heartbeat(&mut self, out: &Path) {
+        let Some(beat) = std::fs::read_to_string(out.join(HEARTBEAT_FILE))
+            .ok()
+            .and_then(|t| serde_json::from_str::<Heartbeat>(&t).ok())
+        else {
+            return;
+        };
+        if let Some(last) = self.sittings.last_mut() {
+            if last.started_utc == beat.started_utc && beat.wall_s > last.wall_s {
+                last.wall_s = beat.wall_s;
+                last.stopped = true;
+            }
         }
     }
 }
@@ -510,4 +600,65 @@ pub(crate) fn files_with(dir: &Path, ext: &str) -> Vec<PathBuf> {
     entries(dir, |p| {
         p.is_file() && p.extension().is_some_and(|x| x == ext)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sitting stopped inside a unit of work is logged with its heartbeat's wall time by
+    /// the next sitting; a finished one, or another sitting's heartbeat, changes nothing.
+    #[test]
+    fn a_stopped_sitting_takes_its_heartbeat_time() {
+        let out = std::env::temp_dir().join(format!("vtlift-heartbeat-{}", std::process::id()));
+        std::fs::create_dir_all(&out).unwrap();
+        // A running sitting beats at once; one that ends removes its heartbeat.
+        let file = out.join(HEARTBEAT_FILE);
+        let guard = HeartbeatGuard::start(&out, "2026-12-24T22:55:29Z".into(), Instant::now());
+        for _ in 0..500 {
+            if file.exists() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        assert!(file.exists(), "no heartbeat written");
+        drop(guard);
+        assert!(!file.exists(), "an ended sitting left its heartbeat");
+
+        // A killed sitting leaves its last beat behind.
+        let beat = |started: &str, wall_s: f64| {
+            let t = serde_json::to_string(&Heartbeat {
+                started_utc: started.into(),
+                wall_s,
+            })
+            .unwrap();
+            std::fs::write(&file, t).unwrap();
+        };
+        let mut log = StagesFile::new("study");
+        let mut s = Sitting::now(2);
+        s.started_utc = "2026-12-24T19:13:32Z".into();
+        s.wall_s = 8947.0;
+        log.sittings.push(s);
+
+        beat("2026-12-24T16:37:12Z", 9966.0);
+        log.adopt_heartbeat(&out);
+        assert_eq!(log.sittings[0].wall_s, 8947.0, "another sitting's beat");
+        beat("2026-12-24T19:13:32Z", 8000.0);
+        log.adopt_heartbeat(&out);
+        assert_eq!(
+            log.sittings[0].wall_s, 8947.0,
+            "it logged more than it beat"
+        );
+        assert!(!log.sittings[0].stopped);
+        beat("2026-12-24T19:13:32Z", 9966.0);
+        log.adopt_heartbeat(&out);
+        assert_eq!(log.sittings[0].wall_s, 9966.0);
+        assert!(log.sittings[0].stopped);
+        let json = serde_json::to_string(&log.sittings[0]).unwrap();
+        assert!(json.contains("\"stopped\":true"), "{json}");
+        assert!(!serde_json::to_string(&Sitting::now(1))
+            .unwrap()
+            .contains("stopped"));
+        let _ = std::fs::remove_dir_all(&out);
+    }
 }

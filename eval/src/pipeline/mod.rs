@@ -354,11 +354,18 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<Option<Outcome>, PipelineEr
         shard: opts.shard,
         started: t_all,
     };
-    if opts.only.is_none() {
-        // Logged at once: a sitting stopped before its first stage ends still counts.
-        ctx.stages.sittings.push(log::Sitting::now(opts.threads));
+    // A full run logs its sitting at once (one stopped before its first stage ends still
+    // counts) and keeps a heartbeat, so that one stopped inside a unit is logged whole.
+    let _heartbeat = if opts.only.is_none() {
+        ctx.stages.adopt_heartbeat(out);
+        let sitting = log::Sitting::now(opts.threads);
+        let started = sitting.started_utc.clone();
+        ctx.stages.sittings.push(sitting);
         ctx.save()?;
-    }
+        Some(log::HeartbeatGuard::start(out, started, t_all))
+    } else {
+        None
+    };
     let engine = &opts.engine;
     let lp = plan.learner_preset;
 

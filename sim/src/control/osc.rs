@@ -13,6 +13,16 @@
 //! arm configuration at reset; τ is clipped to the joint effort limits (±80 / ±12 N m).
 //! M is the 7 × 7 arm block of the full mass matrix (with armature) and bias the arm part of
 //! gravity + Coriolis (MuJoCo `qfrc_bias`), both over the whole tree including the fingers.
+//!
+//! # Why nalgebra and not faer
+//! The torques' bits decide every trajectory, recording and golden hash, and with nalgebra's
+//! fixed-size scalar loops (one sum order, no fused multiply-add) they are the same on every
+//! x86-64 machine: a carried run re-records byte for byte on another CPU, and CI's pins hold
+//! on any runner. faer picks its small-product kernels at run time: a matrix-vector product
+//! through a row-major view is a dot product reduced across SIMD lanes, so its rounding
+//! depends on the lane count (AVX2 vs AVX-512), and matrix products are fused multiply-add
+//! chains. `cargo run --release -p vtlift-sim --example faer_small_products` measures both
+//! on the machine it runs on (issue 23).
 use crate::robot::{Kinematics, RobotModel};
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Rotation3, SMatrix, SVector, Vector3};
 
