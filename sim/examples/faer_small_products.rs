@@ -7,18 +7,19 @@
 //! from those torques' bits, and today they are the same on every x86-64 machine (nalgebra's
 //! scalar loops: one sum order, no fused multiply-add), which is what lets `collect` re-record
 //! a carried study run byte for byte on another machine and CI's golden pins hold on any
-//! runner. faer 0.24 picks its kernels at run time (AVX-512, AVX2 + FMA, NEON, scalar):
+//! runner. faer 0.24 picks its kernels at run time (AVX2 + FMA, NEON or scalar on stable
+//! Rust; AVX-512 only with its `nightly` feature):
 //!
 //! - a matrix times a vector through a row-major view (`Jᵀ w`, `Nᵀ x`) goes to
 //!   `matvec_rowmajor`, a dot product reduced across SIMD lanes: its sum order depends on
-//!   the lane count (4 doubles on AVX2, 8 on AVX-512);
+//!   the lane count (4 doubles with AVX2, 2 with NEON, 1 without SIMD, 8 with AVX-512);
 //! - matrix products of these sizes go to nano-gemm, vectorised across rows with a fused
 //!   multiply-add chain along k: one order per element, but fused, so different bits from
 //!   any unfused evaluation (nalgebra's, or a machine without FMA).
 //!
 //! This example measures both on the machine it runs on: for random 7 × 7 matrices and
 //! 7-vectors, how many of faer's entries differ in bits from the sequential unfused sum and
-//! from the sequential FMA chain.
+//! from the sequential FMA chain, and times one product both ways.
 //!
 //! Usage: `cargo run --release -p vtlift-sim --example faer_small_products [TRIALS]`
 use faer::{Accum, Mat, Par};
@@ -77,6 +78,47 @@ fn main() {
     };
     row("Aᵀ x (7 × 7, row-major)", matvec, trials * 7);
     row("A B (7 × 7 times 7 × 6)", matmul, trials * 42);
+    timing(&mut rng);
+}
+
+/// Time per product, nalgebra's fixed-size types (the controller's) against faer's, on the
+/// same operands in one sitting: the controller forms about a dozen such products a substep.
+fn timing(rng: &mut Rng) {
+    type M7 = nalgebra::SMatrix<f64, 7, 7>;
+    type M76 = nalgebra::SMatrix<f64, 7, 6>;
+    const N: usize = 200_000;
+    let a = random(rng, 7, 7);
+    let b = random(rng, 7, 6);
+    let (na, nb) = (
+        M7::from_fn(|r, c| a[(r, c)]),
+        M76::from_fn(|r, c| b[(r, c)]),
+    );
+    let t = std::time::Instant::now();
+    let mut acc = 0.0;
+    for _ in 0..N {
+        acc += (std::hint::black_box(&na) * std::hint::black_box(&nb))[(3, 2)];
+    }
+    let nalgebra_ns = t.elapsed().as_secs_f64() * 1e9 / N as f64;
+    // faer into a preallocated output, so only the product is timed.
+    let mut c = Mat::<f64>::zeros(7, 6);
+    let t = std::time::Instant::now();
+    for _ in 0..N {
+        faer::linalg::matmul::matmul(
+            c.as_mut(),
+            Accum::Replace,
+            std::hint::black_box(a.as_ref()),
+            std::hint::black_box(b.as_ref()),
+            1.0,
+            Par::Seq,
+        );
+        acc += c[(3, 2)];
+    }
+    let faer_ns = t.elapsed().as_secs_f64() * 1e9 / N as f64;
+    std::hint::black_box(acc);
+    println!(
+        "A B time per product: nalgebra {nalgebra_ns:.0} ns, faer {faer_ns:.0} ns (faer ÷ nalgebra {:.2}; one thread, same sitting)",
+        faer_ns / nalgebra_ns
+    );
 }
 
 fn simd_level() -> &'static str {

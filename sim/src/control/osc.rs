@@ -20,8 +20,9 @@
 //! x86-64 machine: a carried run re-records byte for byte on another CPU, and CI's pins hold
 //! on any runner. faer picks its small-product kernels at run time: a matrix-vector product
 //! through a row-major view is a dot product reduced across SIMD lanes, so its rounding
-//! depends on the lane count (AVX2 vs AVX-512), and matrix products are fused multiply-add
-//! chains. `cargo run --release -p vtlift-sim --example faer_small_products` measures both
+//! depends on the lane count (AVX2, NEON, none; AVX-512 with faer's `nightly` feature), and
+//! matrix products are fused multiply-add chains. At these sizes faer is no faster either
+//! (7 × 7 by 7 × 6: 55 ns against nalgebra's 47 on an AMD EPYC Zen 5). `cargo run --release -p vtlift-sim --example faer_small_products` measures both
 //! on the machine it runs on (issue 23).
 use crate::robot::{Kinematics, RobotModel};
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Rotation3, SMatrix, SVector, Vector3};
