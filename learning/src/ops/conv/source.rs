@@ -2,6 +2,7 @@
 //! (and optionally shifted) one at a time.
 
 use crate::kernels::conv::{self as k, ConvGeom};
+use crate::kernels::simd;
 use crate::tensor::{ImageBatch, Tensor};
 
 use super::ImageShift;
@@ -33,12 +34,15 @@ pub(super) struct Scratch {
 /// reciprocal product with one fused correction step, `q = b·r; q += (b − q·d)·r`, when
 /// that gives the bits of the f32 division for all 256 bytes (checked when the map is
 /// made; true for 255), and by the division otherwise. The product path avoids vector
-/// division, the slowest instruction of the conversion.
-#[derive(Clone, Copy, Debug)]
+/// division, the slowest instruction of the conversion. Where the fused steps would be a
+/// software `fmaf` (the portable level on an x86-64 build without FMA), a 256-entry table
+/// of the division's results is read instead: the same bits, at a load per byte.
+#[derive(Clone, Debug)]
 pub(super) struct ByteMap {
     divisor: f32,
     offset: f32,
     recip: Option<f32>,
+    table: Box<[f32; 256]>,
 }
 
 /// The corrected reciprocal quotient `b / d`.
@@ -56,11 +60,23 @@ impl ByteMap {
             let b = b as f32;
             corrected_quotient(b, divisor, r).to_bits() == (b / divisor).to_bits()
         });
+        let mut table = Box::new([0.0f32; 256]);
+        for (b, t) in table.iter_mut().enumerate() {
+            *t = b as f32 / divisor + offset;
+        }
         Self {
             divisor,
             offset,
             recip: exact.then_some(r),
+            table,
         }
+    }
+
+    /// True where [`corrected_quotient`]'s `mul_add` has no instruction: the portable
+    /// level of a build whose baseline lacks FMA (x86-64 without `-C target-cpu`).
+    fn by_table() -> bool {
+        !cfg!(any(target_feature = "fma", target_arch = "aarch64"))
+            && simd::level() == simd::Level::Portable
     }
 }
 
@@ -82,7 +98,13 @@ crate::multiversion! {
     }
 }
 
-fn convert_bytes(src: &[u8], dst: &mut [f32], map: ByteMap) {
+fn convert_bytes(src: &[u8], dst: &mut [f32], map: &ByteMap) {
+    if ByteMap::by_table() {
+        for (d, &b) in dst.iter_mut().zip(src) {
+            *d = map.table[b as usize];
+        }
+        return;
+    }
     match map.recip {
         Some(r) => convert_recip(src, dst, map.divisor, r, map.offset),
         None => convert_div(src, dst, map.divisor, map.offset),
@@ -98,7 +120,7 @@ fn convert_row(
     c: usize,
     y: usize,
     shift: Option<([usize; 2], usize)>,
-    map: ByteMap,
+    map: &ByteMap,
     dst: &mut [f32],
 ) {
     let (h, w) = (g.h, g.w);
@@ -138,7 +160,7 @@ impl Source {
                 for c in 0..g.c_in {
                     for y in 0..g.h {
                         let dst = &mut scratch[(c * g.h + y) * g.w..(c * g.h + y + 1) * g.w];
-                        convert_row(src, g, c, y, sh, *map, dst);
+                        convert_row(src, g, c, y, sh, map, dst);
                     }
                 }
                 scratch
@@ -167,7 +189,7 @@ impl Source {
                 scratch.row.resize(g.w, 0.0);
                 for c in 0..g.c_in {
                     for y in 0..g.h {
-                        convert_row(src, g, c, y, sh, *map, &mut scratch.row);
+                        convert_row(src, g, c, y, sh, map, &mut scratch.row);
                         let r = c * g.h + y;
                         k::split_row(
                             g,
@@ -193,17 +215,40 @@ mod tests {
         let m = ByteMap::new(255.0, -0.5);
         assert!(m.recip.is_some());
         let bytes: Vec<u8> = (0..=255).collect();
-        let mut a = vec![0.0f32; 256];
-        convert_bytes(&bytes, &mut a, m);
-        for (b, v) in bytes.iter().zip(&a) {
-            assert_eq!(v.to_bits(), (*b as f32 / 255.0 - 0.5).to_bits());
+        // Every level, the table's included where the build has it, gives the division's bits.
+        for level in simd::supported_levels() {
+            simd::with_level(level, || {
+                let mut a = vec![0.0f32; 256];
+                convert_bytes(&bytes, &mut a, &m);
+                for (b, v) in bytes.iter().zip(&a) {
+                    assert_eq!(
+                        v.to_bits(),
+                        (*b as f32 / 255.0 - 0.5).to_bits(),
+                        "{level:?}"
+                    );
+                }
+                // Another divisor, whichever path its check chose.
+                let odd = ByteMap::new(7.3, 0.0);
+                let mut c = vec![0.0f32; 256];
+                convert_bytes(&bytes, &mut c, &odd);
+                for (b, v) in bytes.iter().zip(&c) {
+                    assert_eq!(v.to_bits(), (*b as f32 / 7.3).to_bits(), "{level:?}");
+                }
+            });
         }
-        // A divisor whose reciprocal is not exact falls back to division.
-        let odd = ByteMap::new(7.3, 0.0);
-        let mut c = vec![0.0f32; 256];
-        convert_bytes(&bytes, &mut c, odd);
-        for (b, v) in bytes.iter().zip(&c) {
-            assert_eq!(v.to_bits(), (*b as f32 / 7.3).to_bits());
+    }
+
+    #[test]
+    fn the_table_is_read_only_where_fma_would_be_software() {
+        let portable = simd::with_level(simd::Level::Portable, ByteMap::by_table);
+        assert_eq!(
+            portable,
+            cfg!(all(target_arch = "x86_64", not(target_feature = "fma")))
+        );
+        for level in simd::supported_levels() {
+            if level != simd::Level::Portable {
+                assert!(!simd::with_level(level, ByteMap::by_table), "{level:?}");
+            }
         }
     }
 }
