@@ -80,6 +80,7 @@ enum Command {
 
 fn main() -> anyhow::Result<()> {
     vtlift_sim::provenance::set_commit(env!("VTLIFT_GIT_COMMIT"));
+    vtlift_learning::memory::retain_freed_memory();
     let cli = Cli::parse();
     match cli.command {
         Command::Demo(args) => demo::run(args),

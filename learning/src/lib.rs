@@ -77,6 +77,7 @@ pub mod error;
 pub mod gradcheck;
 pub mod graph;
 pub mod kernels;
+pub mod memory;
 pub mod nn;
 pub mod ops;
 pub mod optim;

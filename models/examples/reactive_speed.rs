@@ -35,6 +35,8 @@ fn load() -> String {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    // As the `vtlift` binary does, so that the times are those of `vtlift train reactive`.
+    vtlift_learning::memory::retain_freed_memory();
     let args: Vec<String> = std::env::args().collect();
     let dir = args
         .get(1)

@@ -151,6 +151,14 @@ fn grad_block(
     let mut igrad_scratch = Vec::new();
     let start = block * GRAD_BLOCK;
     let mut secs = [0.0; 2];
+    // Write the zeros before the kernels' `dx += …` reads them. A large zeroed allocation
+    // is untouched memory whose first read maps the shared zero page; the first write
+    // then takes a copy-on-write fault per 4 KiB page, each flushing the TLB of every core
+    // running the process (an inter-processor interrupt, slow in a virtual machine: up to
+    // a fifth of an IQL update there). Writing first takes plain first-touch faults.
+    if let Some(dx) = dx.as_deref_mut() {
+        dx.fill(0.0);
+    }
     for n in start..(start + GRAD_BLOCK).min(conv.n) {
         let t = profile::now();
         let gyn = &gy.data()[n * ol..(n + 1) * ol];
