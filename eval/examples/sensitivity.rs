@@ -29,9 +29,7 @@ fn run(
     current_state_observations: bool,
 ) -> Result<Vec<([bool; 3], f64)>> {
     let mut env = LiftEnv::new(kind, false)?;
-    if current_state_observations {
-        env.set_lite_observations(false);
-    }
+    env.set_lite_observations(!current_state_observations);
     let mut out = Vec::new();
     for m in methods {
         for c in conds {

@@ -22,8 +22,9 @@
 //! through a row-major view is a dot product reduced across SIMD lanes, so its rounding
 //! depends on the lane count (AVX2, NEON, none; AVX-512 with faer's `nightly` feature), and
 //! matrix products are fused multiply-add chains. At these sizes faer is no faster either
-//! (7 × 7 by 7 × 6: 55 ns against nalgebra's 47 on an AMD EPYC Zen 5). `cargo run --release -p vtlift-sim --example faer_small_products` measures both
-//! on the machine it runs on (issue 23).
+//! (7 × 7 by 7 × 6: 55 ns against nalgebra's 47 on an AMD EPYC Zen 5).
+//! `cargo run --release -p vtlift-sim --example faer_small_products` measures both on the
+//! machine it runs on (issue 23).
 use crate::robot::{Kinematics, RobotModel};
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Rotation3, SMatrix, SVector, Vector3};
 
