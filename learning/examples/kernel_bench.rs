@@ -86,12 +86,18 @@ fn main() {
             let mut xs = Vec::new();
             conv::split_image(&g, &x, &mut xs);
             let ts = time(10, || conv::split_image(&g, &x, &mut xs));
+            // Pixels straight into the split layout (the u8 source of the first layer).
+            let bytes: Vec<u8> = (0..g.in_len()).map(|i| (i * 37 % 251) as u8).collect();
+            let tb = time(10, || {
+                conv::split_bytes_image(&g, &bytes, [255.0, 1.0 / 255.0, -0.5], &mut xs)
+            });
             let tf = time(10, || {
                 conv::forward_image_split(&g, &xs, &wp, &b, true, &mut out)
             });
             println!(
-                "  wide: split {:.1} us, fwd {:.1} us {:.1} GFLOP/s",
+                "  wide: split {:.1} us (from bytes {:.1} us), fwd {:.1} us {:.1} GFLOP/s",
                 ts * 1e6,
+                tb * 1e6,
                 tf * 1e6,
                 flops / tf / 1e9
             );

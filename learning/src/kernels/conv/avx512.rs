@@ -265,6 +265,9 @@ pub(super) unsafe fn weight_grad_image(g: &ConvGeom, x: &[f32], dyt: &[f32], dwp
     }
 }
 
+/// Pixels ahead of the current group that [`output_grad_to_pixel_major16`] prefetches.
+const PREFETCH_PIXELS: usize = 128;
+
 /// `dyt[p][c] = mask(dy[c][p])`, `db[c] += Σ_p` for `c_out = 16` (see
 /// [`super::output_grad_to_pixel_major`]).
 #[target_feature(enable = "avx512f")]
@@ -285,7 +288,15 @@ pub(super) unsafe fn output_grad_to_pixel_major16(
         let mut r = [zero; 16];
         for c in 0..16 {
             // SAFETY: channel c holds pixels p..p+n; the mask limits the read to them.
+            // A prefetch needs no valid address (it is dropped past the buffer).
             unsafe {
+                // 32 streams (dy and y of 16 channels) are more than the hardware
+                // prefetchers follow; fetch ahead by hand (8 groups ≈ one DRAM latency).
+                let ahead = c * pix + p + PREFETCH_PIXELS;
+                _mm_prefetch::<_MM_HINT_T0>(dy.as_ptr().wrapping_add(ahead) as *const i8);
+                if relu {
+                    _mm_prefetch::<_MM_HINT_T0>(y.as_ptr().wrapping_add(ahead) as *const i8);
+                }
                 let g = _mm512_maskz_loadu_ps(m, dy[c * pix + p..].as_ptr());
                 r[c] = if relu {
                     let yv = _mm512_maskz_loadu_ps(m, y[c * pix + p..].as_ptr());

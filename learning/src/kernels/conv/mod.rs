@@ -290,6 +290,22 @@ pub fn split_row(g: &ConvGeom, src: &[f32], dst: &mut [f32]) {
     };
 }
 
+/// [`split_image`] of a u8 image mapped by `b / d + offset`, the quotient as the corrected
+/// reciprocal product `q = b·r; q += (b − q·d)·r` with `[d, r, offset]` (the bits of that
+/// scalar arithmetic), converting and splitting in one pass.
+///
+/// # Panics
+/// If [`wide_applies`] is false or `x` is shorter than one image.
+pub fn split_bytes_image(g: &ConvGeom, x: &[u8], quotient: [f32; 3], xs: &mut Vec<f32>) {
+    assert_wide(g);
+    assert!(x.len() >= g.in_len());
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: the AVX-512 level (wide_applies) has AVX-512F, BW and VL.
+    unsafe {
+        wide::split_bytes_image(g, x, quotient, xs)
+    };
+}
+
 /// Splits an NCHW image (one of the batch) into the phase layout of the wide kernels.
 pub fn split_image(g: &ConvGeom, x: &[f32], xs: &mut Vec<f32>) {
     assert_wide(g);

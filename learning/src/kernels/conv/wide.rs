@@ -86,6 +86,94 @@ pub(super) fn split_row(src: &[f32], s: usize, wp: usize, dst: &mut [f32]) {
     }
 }
 
+/// 16 bytes as f32 `b / d + offset`, the quotient as the corrected reciprocal product
+/// `q = b·r; q += (b − q·d)·r` (the operations, in order, of the scalar conversion in
+/// `ops::conv::source`, so the same bits).
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn bytes_to_f32(x: __m128i, d: __m512, r: __m512, offset: __m512) -> __m512 {
+    let b = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(x));
+    let q = _mm512_mul_ps(b, r);
+    let e = _mm512_fnmadd_ps(q, d, b);
+    _mm512_add_ps(_mm512_fmadd_ps(e, r, q), offset)
+}
+
+/// [`split_row`] of the bytes `src` mapped by `b / d + offset` through the corrected
+/// reciprocal `r` (see [`bytes_to_f32`]): conversion and phase split in one pass, for
+/// strides 1 and 2 (the wide kernels' strides).
+#[target_feature(enable = "avx512f,avx512bw,avx512vl")]
+#[inline]
+fn split_bytes_row(src: &[u8], s: usize, wp: usize, [d, r, offset]: [f32; 3], dst: &mut [f32]) {
+    let w = src.len();
+    debug_assert!(matches!(s, 1 | 2) && wp == w.div_ceil(s) && dst.len() >= s * wp);
+    let (dv, rv, ov) = (_mm512_set1_ps(d), _mm512_set1_ps(r), _mm512_set1_ps(offset));
+    let bytes = |at: usize, n: usize| {
+        let p = src[at..].as_ptr();
+        // SAFETY: a full load reads the 16 bytes at `at` (n = 16 of them are left); the
+        // mask keeps a partial one inside the n bytes left (none when n is 0).
+        let x = unsafe {
+            if n >= 16 {
+                _mm_loadu_si128(p as *const __m128i)
+            } else {
+                _mm_maskz_loadu_epi8(lanes(n), p as *const i8)
+            }
+        };
+        bytes_to_f32(x, dv, rv, ov)
+    };
+    if s == 1 {
+        let mut m = 0;
+        while m < w {
+            let n = (w - m).min(16);
+            // SAFETY: the mask keeps the store inside the row's n floats left of m.
+            unsafe { _mm512_mask_storeu_ps(dst[m..].as_mut_ptr(), lanes(n), bytes(m, n)) };
+            m += 16;
+        }
+        return;
+    }
+    let even = _mm512_set_epi32(30, 28, 26, 24, 22, 20, 18, 16, 14, 12, 10, 8, 6, 4, 2, 0);
+    let odd = _mm512_set_epi32(31, 29, 27, 25, 23, 21, 19, 17, 15, 13, 11, 9, 7, 5, 3, 1);
+    let mut m = 0;
+    while 2 * m < w {
+        let n = (w - 2 * m).min(32);
+        let a = bytes(2 * m, n.min(16));
+        let b = bytes((2 * m + 16).min(w), n.saturating_sub(16));
+        let e = _mm512_permutex2var_ps(a, even, b);
+        let o = _mm512_permutex2var_ps(a, odd, b);
+        // SAFETY: the stores stay inside each phase row (m + ⌈n/2⌉ ≤ wp).
+        unsafe {
+            _mm512_mask_storeu_ps(dst[m..].as_mut_ptr(), lanes(n.div_ceil(2)), e);
+            _mm512_mask_storeu_ps(dst[wp + m..].as_mut_ptr(), lanes(n / 2), o);
+        }
+        m += 16;
+    }
+    for ph in 0..2 {
+        // (A phase row is at most one float longer than its columns; no memset call.)
+        for v in &mut dst[ph * wp + (w + 1 - ph) / 2..(ph + 1) * wp] {
+            *v = 0.0;
+        }
+    }
+}
+
+/// [`split_image`] of a u8 NCHW image mapped by `b / d + offset` (see [`bytes_to_f32`]),
+/// converting and splitting in one pass; strides 1 and 2.
+#[target_feature(enable = "avx512f,avx512bw,avx512vl")]
+pub(super) fn split_bytes_image(g: &ConvGeom, x: &[u8], quotient: [f32; 3], xs: &mut Vec<f32>) {
+    let (s, wp) = (g.stride, split_width(g));
+    assert!(matches!(s, 1 | 2) && x.len() >= g.in_len());
+    xs.resize(split_len(g), 0.0);
+    for r in 0..g.c_in * g.h {
+        split_bytes_row(
+            &x[r * g.w..(r + 1) * g.w],
+            s,
+            wp,
+            quotient,
+            &mut xs[r * s * wp..(r + 1) * s * wp],
+        );
+    }
+    let n = xs.len();
+    xs[n - SPLIT_PAD..].fill(0.0);
+}
+
 /// Splits a whole NCHW image `x` into `xs` (resized to [`split_len`]).
 #[target_feature(enable = "avx512f")]
 pub(super) fn split_image(g: &ConvGeom, x: &[f32], xs: &mut Vec<f32>) {

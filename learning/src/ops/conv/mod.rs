@@ -15,11 +15,17 @@ use vtlift_rng::Rng;
 
 use crate::graph::{BackwardCtx, Graph, Op, Var};
 use crate::kernels::conv::{self as k, ConvGeom, LANES};
+use crate::memory;
 use crate::profile::{self, Phase};
 use crate::tensor::{ImageBatch, Tensor};
 
 mod source;
 use source::{ByteMap, Scratch, Source};
+
+thread_local! {
+    /// Each worker's conversion buffers, kept between ops.
+    static SCRATCH: std::cell::Cell<Scratch> = std::cell::Cell::new(Scratch::default());
+}
 
 /// Images per block of the weight-gradient sum (fixed, for thread-count independence).
 const GRAD_BLOCK: usize = 4;
@@ -100,26 +106,20 @@ fn run_forward(
     let bias = b.map_or(zero.as_slice(), |t| t.data());
     let ol = geom.out_len();
     let wide = k::wide_applies(geom);
-    let mut out = vec![0.0f32; n * ol];
-    let work = |scratch: &mut Scratch, (i, o): (usize, &mut [f32])| {
+    let parallel = matches!(par, Par::Rayon(t) if t.get() > 1) && n > 1;
+    // Each image's output zeroed just before its kernel overwrites it (see
+    // `memory::zeroed_chunks`; cheaper than `calloc` zeroing the batch on this thread).
+    let (out, _) = memory::zeroed_chunks(n * ol, ol, parallel, |i, o| {
+        let mut scratch = SCRATCH.take();
         if wide {
-            let xs = source.image_split(i, geom, scratch);
+            let xs = source.image_split(i, geom, &mut scratch);
             k::forward_image_split(geom, xs, &wp, bias, relu, o);
         } else {
-            let x = source.image(i, geom, &mut scratch.image);
+            let x = source.image(i, geom, &mut scratch);
             k::forward_image(geom, x, &wp, bias, relu, o);
         }
-    };
-    if matches!(par, Par::Rayon(t) if t.get() > 1) && n > 1 {
-        out.par_chunks_mut(ol)
-            .enumerate()
-            .for_each_init(Scratch::default, work);
-    } else {
-        let mut scratch = Scratch::default();
-        out.chunks_mut(ol)
-            .enumerate()
-            .for_each(|item| work(&mut scratch, item));
-    }
+        SCRATCH.set(scratch);
+    });
     out
 }
 
@@ -147,24 +147,16 @@ fn grad_block(
     let mut dwp = vec![0.0f32; g.blocks() * g.k() * LANES];
     let mut db = vec![0.0f32; g.c_out];
     let mut dyt = vec![0.0f32; pix * cp];
-    let mut scratch = Scratch::default();
+    let mut scratch = SCRATCH.take();
     let mut igrad_scratch = Vec::new();
     let start = block * GRAD_BLOCK;
     let mut secs = [0.0; 2];
-    // Write the zeros before the kernels' `dx += …` reads them. A large zeroed allocation
-    // is untouched memory whose first read maps the shared zero page; the first write
-    // then takes a copy-on-write fault per 4 KiB page, each flushing the TLB of every core
-    // running the process (an inter-processor interrupt, slow in a virtual machine: up to
-    // a fifth of an IQL update there). Writing first takes plain first-touch faults.
-    if let Some(dx) = dx.as_deref_mut() {
-        dx.fill(0.0);
-    }
     for n in start..(start + GRAD_BLOCK).min(conv.n) {
         let t = profile::now();
         let gyn = &gy.data()[n * ol..(n + 1) * ol];
         let yn = &y.data()[n * ol..(n + 1) * ol];
         k::output_grad_to_pixel_major(g, gyn, yn, conv.relu, &mut dyt, &mut db);
-        let x = conv.source.image(n, g, &mut scratch.image);
+        let x = conv.source.image(n, g, &mut scratch);
         k::weight_grad_image(g, x, &dyt, &mut dwp);
         secs[0] += profile::since(t);
         if let Some(dx) = dx.as_deref_mut() {
@@ -181,6 +173,7 @@ fn grad_block(
             secs[1] += profile::since(t);
         }
     }
+    SCRATCH.set(scratch);
     (dwp, db, secs)
 }
 
@@ -192,11 +185,7 @@ impl Op for Conv {
         let need_x = self.w_at == 1 && ctx.needs[0];
         let nblocks = self.n.div_ceil(GRAD_BLOCK);
         let il = g.in_len();
-        let mut dx = if need_x {
-            vec![0.0f32; self.n * il]
-        } else {
-            Vec::new()
-        };
+        let parallel = matches!(ctx.par, Par::Rayon(t) if t.get() > 1) && nblocks > 1;
         let (y, gy) = (ctx.output, &ctx.grad);
         let wi = if need_x {
             k::pack_weight_for_input_grad(g, w.data())
@@ -204,25 +193,26 @@ impl Op for Conv {
             Vec::new()
         };
         let wi = wi.as_slice();
-        let parallel = matches!(ctx.par, Par::Rayon(t) if t.get() > 1) && nblocks > 1;
-        let partials: Vec<BlockGrads> = match (need_x, parallel) {
-            (true, true) => dx
-                .par_chunks_mut(GRAD_BLOCK * il)
-                .enumerate()
-                .map(|(b, d)| grad_block(self, w, wi, y, gy, b, Some(d)))
-                .collect(),
-            (true, false) => dx
-                .chunks_mut(GRAD_BLOCK * il)
-                .enumerate()
-                .map(|(b, d)| grad_block(self, w, wi, y, gy, b, Some(d)))
-                .collect(),
-            (false, true) => (0..nblocks)
-                .into_par_iter()
-                .map(|b| grad_block(self, w, wi, y, gy, b, None))
-                .collect(),
-            (false, false) => (0..nblocks)
-                .map(|b| grad_block(self, w, wi, y, gy, b, None))
-                .collect(),
+        // dx's blocks are zeroed just before the kernels' `dx += …` read them (see
+        // `memory::zeroed_chunks`: a page first read then written takes a copy-on-write
+        // fault, each a TLB flush on every core, up to a fifth of an IQL update in a VM).
+        let (dx, partials): (Vec<f32>, Vec<BlockGrads>) = match (need_x, parallel) {
+            (true, _) => memory::zeroed_chunks(self.n * il, GRAD_BLOCK * il, parallel, |b, d| {
+                grad_block(self, w, wi, y, gy, b, Some(d))
+            }),
+            (false, true) => (
+                Vec::new(),
+                (0..nblocks)
+                    .into_par_iter()
+                    .map(|b| grad_block(self, w, wi, y, gy, b, None))
+                    .collect(),
+            ),
+            (false, false) => (
+                Vec::new(),
+                (0..nblocks)
+                    .map(|b| grad_block(self, w, wi, y, gy, b, None))
+                    .collect(),
+            ),
         };
         let mut dw = vec![0.0f32; g.c_out * g.k()];
         let mut db = vec![0.0f32; g.c_out];

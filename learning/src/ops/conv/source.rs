@@ -26,8 +26,8 @@ pub(super) struct Scratch {
     pub image: Vec<f32>,
     /// A phase-split image.
     pub split: Vec<f32>,
-    /// One converted row.
-    pub row: Vec<f32>,
+    /// A shifted u8 image.
+    pub bytes: Vec<u8>,
 }
 
 /// How bytes become floats: `byte / divisor + offset`. The quotient is computed as a
@@ -111,59 +111,69 @@ fn convert_bytes(src: &[u8], dst: &mut [f32], map: &ByteMap) {
     }
 }
 
-/// Converts row `y` of channel `c` of one u8 image into `dst` (length w), applying the
-/// image's shift: the source column of output column x is clamp(x + dx − pad), i.e. a
-/// replicated left edge, a contiguous middle and a replicated right edge.
-fn convert_row(
-    src: &[u8],
-    g: &ConvGeom,
-    c: usize,
-    y: usize,
-    shift: Option<([usize; 2], usize)>,
-    map: &ByteMap,
-    dst: &mut [f32],
-) {
+/// Converts one image's bytes into `dst` (resized to fit).
+fn convert_image(bytes: &[u8], map: &ByteMap, dst: &mut Vec<f32>) {
+    dst.resize(bytes.len(), 0.0);
+    convert_bytes(bytes, dst, map);
+}
+
+/// Writes image `src` (NCHW bytes) shifted by `[dx, dy]` with replicate padding `pad` into
+/// `dst`: the source column of output column x is clamp(x + dx − pad), the source row of
+/// output row y is clamp(y + dy − pad), i.e. replicated edges around a contiguous middle.
+fn shift_bytes(src: &[u8], g: &ConvGeom, [dx, dy]: [usize; 2], pad: usize, dst: &mut Vec<u8>) {
     let (h, w) = (g.h, g.w);
-    let Some(([dx, dy], pad)) = shift else {
-        convert_bytes(&src[(c * h + y) * w..(c * h + y + 1) * w], dst, map);
-        return;
-    };
+    dst.resize(g.in_len(), 0);
     let p = pad as isize;
-    let sy = (y as isize + dy as isize - p).clamp(0, h as isize - 1) as usize;
-    let srow = &src[(c * h + sy) * w..(c * h + sy + 1) * w];
     let sh = dx as isize - p;
     let lo = (-sh).clamp(0, w as isize) as usize;
     let hi = (w as isize - sh).clamp(lo as isize, w as isize) as usize;
-    let mut edge = [0.0f32; 2];
-    convert_bytes(&[srow[0], srow[w - 1]], &mut edge, map);
-    dst[..lo].fill(edge[0]);
     let s0 = (lo as isize + sh) as usize;
-    convert_bytes(&srow[s0..s0 + (hi - lo)], &mut dst[lo..hi], map);
-    dst[hi..].fill(edge[1]);
+    for c in 0..g.c_in {
+        for y in 0..h {
+            let sy = (y as isize + dy as isize - p).clamp(0, h as isize - 1) as usize;
+            let srow = &src[(c * h + sy) * w..(c * h + sy + 1) * w];
+            let row = &mut dst[(c * h + y) * w..(c * h + y + 1) * w];
+            row[..lo].fill(srow[0]);
+            row[lo..hi].copy_from_slice(&srow[s0..s0 + (hi - lo)]);
+            row[hi..].fill(srow[w - 1]);
+        }
+    }
 }
 
 impl Source {
+    /// The bytes of image `n` of a pixel source, shifted into `buf` when it has a shift.
+    fn pixels<'a>(
+        images: &'a ImageBatch,
+        shift: &Option<ImageShift>,
+        n: usize,
+        g: &ConvGeom,
+        buf: &'a mut Vec<u8>,
+    ) -> &'a [u8] {
+        let len = g.in_len();
+        let src = &images.data()[n * len..(n + 1) * len];
+        match shift {
+            None => src,
+            Some(s) => {
+                shift_bytes(src, g, s.shifts[n], s.pad, buf);
+                buf
+            }
+        }
+    }
+
     /// The f32 NCHW image `n`, borrowed or converted into `scratch`.
     pub(super) fn image<'a>(
         &'a self,
         n: usize,
         g: &ConvGeom,
-        scratch: &'a mut Vec<f32>,
+        scratch: &'a mut Scratch,
     ) -> &'a [f32] {
         let len = g.in_len();
         match self {
             Source::F32(t) => &t.data()[n * len..(n + 1) * len],
             Source::Pixels { images, map, shift } => {
-                scratch.resize(len, 0.0);
-                let src = &images.data()[n * len..(n + 1) * len];
-                let sh = shift.as_ref().map(|s| (s.shifts[n], s.pad));
-                for c in 0..g.c_in {
-                    for y in 0..g.h {
-                        let dst = &mut scratch[(c * g.h + y) * g.w..(c * g.h + y + 1) * g.w];
-                        convert_row(src, g, c, y, sh, map, dst);
-                    }
-                }
-                scratch
+                let bytes = Self::pixels(images, shift, n, g, &mut scratch.bytes);
+                convert_image(bytes, map, &mut scratch.image);
+                &scratch.image
             }
         }
     }
@@ -181,25 +191,17 @@ impl Source {
             Source::F32(t) => {
                 k::split_image(g, &t.data()[n * len..(n + 1) * len], &mut scratch.split)
             }
+            // Bytes to the split layout in one pass where the conversion is the reciprocal
+            // product (the wide kernels run at the AVX-512 level, which has FMA).
+            Source::Pixels { images, map, shift } if map.recip.is_some() => {
+                let q = [map.divisor, map.recip.unwrap_or(0.0), map.offset];
+                let bytes = Self::pixels(images, shift, n, g, &mut scratch.bytes);
+                k::split_bytes_image(g, bytes, q, &mut scratch.split);
+            }
             Source::Pixels { images, map, shift } => {
-                let src = &images.data()[n * len..(n + 1) * len];
-                let sh = shift.as_ref().map(|s| (s.shifts[n], s.pad));
-                let pitch = g.stride * g.w.div_ceil(g.stride);
-                scratch.split.resize(k::split_len(g), 0.0);
-                scratch.row.resize(g.w, 0.0);
-                for c in 0..g.c_in {
-                    for y in 0..g.h {
-                        convert_row(src, g, c, y, sh, map, &mut scratch.row);
-                        let r = c * g.h + y;
-                        k::split_row(
-                            g,
-                            &scratch.row,
-                            &mut scratch.split[r * pitch..(r + 1) * pitch],
-                        );
-                    }
-                }
-                let n = scratch.split.len();
-                scratch.split[n - 64..].fill(0.0);
+                let bytes = Self::pixels(images, shift, n, g, &mut scratch.bytes);
+                convert_image(bytes, map, &mut scratch.image);
+                k::split_image(g, &scratch.image, &mut scratch.split);
             }
         }
         &scratch.split
@@ -235,6 +237,59 @@ mod tests {
                     assert_eq!(v.to_bits(), (*b as f32 / 7.3).to_bits(), "{level:?}");
                 }
             });
+        }
+    }
+
+    /// The fused byte-to-split conversion gives the bits of converting the image and then
+    /// splitting it, with and without shifts, for widths that leave every tail.
+    #[test]
+    fn fused_split_conversion_gives_the_two_pass_bits() {
+        use crate::tensor::ImageBatch;
+        let mut rng = vtlift_rng::Rng::for_purpose(7, "fused split test");
+        for (c_in, h, w, stride) in [
+            (9, 64, 64, 2),
+            (2, 33, 57, 2),
+            (3, 30, 70, 1),
+            (1, 40, 49, 2),
+        ] {
+            let g = ConvGeom {
+                c_in,
+                h,
+                w,
+                c_out: 16,
+                kh: 3,
+                kw: 3,
+                stride,
+            };
+            if !simd::with_level(simd::detect(), || k::wide_applies(&g)) {
+                println!("SKIPPED fused split conversion for {g:?}: the wide kernels need AVX-512, the best level here is {:?}", simd::detect());
+                continue;
+            }
+            let n = 3;
+            let bytes: Vec<u8> = (0..n * g.in_len()).map(|_| rng.index(256) as u8).collect();
+            let images = ImageBatch::new([n, c_in, h, w], bytes).unwrap();
+            for shift in [None, Some(ImageShift::random(n, 4, &mut rng))] {
+                for divisor in [255.0, 7.3] {
+                    let src = Source::Pixels {
+                        images: images.clone(),
+                        map: ByteMap::new(divisor, -0.5),
+                        shift: shift.clone(),
+                    };
+                    simd::with_level(simd::detect(), || {
+                        let mut sc = Scratch::default();
+                        for i in 0..n {
+                            let fused = src.image_split(i, &g, &mut sc).to_vec();
+                            let mut img = Scratch::default();
+                            let x = src.image(i, &g, &mut img).to_vec();
+                            let mut two_pass = Vec::new();
+                            k::split_image(&g, &x, &mut two_pass);
+                            let bits =
+                                |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                            assert_eq!(bits(&fused), bits(&two_pass), "{g:?} {divisor} image {i}");
+                        }
+                    });
+                }
+            }
         }
     }
 
