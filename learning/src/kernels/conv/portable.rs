@@ -48,8 +48,11 @@ fn fwd_tile<const T: usize>(
                     .expect("one packed tap per (ci, ky, kx)")
                     .try_into()
                     .expect("16 lanes");
-                for (t, a) in acc.iter_mut().enumerate() {
-                    axpy(a, x[base + t * s + kx], w);
+                // The T inputs first, so that the multiply-adds below have no bounds
+                // check between them and the compiler keeps them in vector registers.
+                let xs: [f32; T] = std::array::from_fn(|t| x[base + t * s + kx]);
+                for (a, &xv) in acc.iter_mut().zip(&xs) {
+                    axpy(a, xv, w);
                 }
             }
         }
@@ -114,8 +117,9 @@ fn wg_tile<const C: usize>(
             let d: &[f32; LANES] = dyt[(oy * ow + ox) * cp + cb * LANES..][..LANES]
                 .try_into()
                 .expect("16 lanes");
-            for (j, a) in acc.iter_mut().enumerate() {
-                axpy(a, x[row + ox * s + j], d);
+            let xs: [f32; C] = std::array::from_fn(|j| x[row + ox * s + j]);
+            for (a, &xv) in acc.iter_mut().zip(&xs) {
+                axpy(a, xv, d);
             }
         }
     }
