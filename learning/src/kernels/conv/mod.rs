@@ -274,22 +274,6 @@ fn assert_wide(g: &ConvGeom) {
     assert!(wide_applies(g), "wide conv kernels do not apply to {g:?}");
 }
 
-/// Splits one input row by column phase: `dst[φ·⌈w/s⌉ + m] = src[s·m + φ]` (zeros past
-/// the row), `dst` of length `s·⌈w/s⌉`.
-///
-/// # Panics
-/// If [`wide_applies`] is false or the lengths do not fit.
-pub fn split_row(g: &ConvGeom, src: &[f32], dst: &mut [f32]) {
-    assert_wide(g);
-    let wp = g.w.div_ceil(g.stride);
-    assert!(src.len() == g.w && dst.len() >= g.stride * wp);
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: AVX-512F is available (wide_applies).
-    unsafe {
-        wide::split_row(src, g.stride, wp, dst)
-    };
-}
-
 /// [`split_image`] of a u8 image mapped by `b / d + offset`, the quotient as the corrected
 /// reciprocal product `q = b·r; q += (b − q·d)·r` with `[d, r, offset]` (the bits of that
 /// scalar arithmetic), converting and splitting in one pass.

@@ -44,7 +44,7 @@ fn lanes(n: usize) -> __mmask16 {
 /// Splits one input row `src` (length w) into `dst[φ·wp + m] = src[s·m + φ]` (zero where
 /// `s·m + φ ≥ w`), `dst` of length `s·wp`.
 #[target_feature(enable = "avx512f")]
-pub(super) fn split_row(src: &[f32], s: usize, wp: usize, dst: &mut [f32]) {
+fn split_row(src: &[f32], s: usize, wp: usize, dst: &mut [f32]) {
     let w = src.len();
     if s == 1 {
         dst[..w].copy_from_slice(src);

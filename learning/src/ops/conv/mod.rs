@@ -1,10 +1,11 @@
 //! 2-D convolution (valid padding, NCHW, PyTorch weight layout), optionally fused with a
 //! ReLU, on f32 tensors or directly on u8 image batches.
 //!
-//! The image form converts bytes with a lookup table (`byte / divisor + offset`, e.g.
-//! TD-MPC2's `x/255 − 0.5`) and can apply a per-image integer shift with replicate padding
-//! (TD-MPC2's ShiftAug for integer shifts) while it converts, one image at a time, so the
-//! f32 batch is never materialised.
+//! The image form maps bytes by `byte / divisor + offset` (e.g. TD-MPC2's `x/255 − 0.5`;
+//! see `source::ByteMap` for how the bits of that division are kept) and can apply a
+//! per-image integer shift with replicate padding (TD-MPC2's ShiftAug for integer shifts)
+//! while it converts, one image at a time, so the f32 batch is never materialised. Where
+//! the wide AVX-512 kernel runs, the bytes go straight to its phase-split layout.
 //!
 //! Work is split over images; the weight gradient is summed per fixed block of images and
 //! the blocks are added in order, so results do not depend on the number of threads.
