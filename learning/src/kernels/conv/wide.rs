@@ -41,91 +41,25 @@ fn lanes(n: usize) -> __mmask16 {
     }
 }
 
-/// Splits one input row `src` (length w) into `dst[φ·wp + m] = src[s·m + φ]` (zero where
-/// `s·m + φ ≥ w`), `dst` of length `s·wp`.
-#[target_feature(enable = "avx512f")]
-fn split_row(src: &[f32], s: usize, wp: usize, dst: &mut [f32]) {
-    let w = src.len();
-    if s == 1 {
-        dst[..w].copy_from_slice(src);
-        dst[w..wp].fill(0.0);
-        return;
-    }
-    if s == 2 {
-        let even = _mm512_set_epi32(30, 28, 26, 24, 22, 20, 18, 16, 14, 12, 10, 8, 6, 4, 2, 0);
-        let odd = _mm512_set_epi32(31, 29, 27, 25, 23, 21, 19, 17, 15, 13, 11, 9, 7, 5, 3, 1);
-        let mut m = 0;
-        while 2 * m < w {
-            let n = (w - 2 * m).min(32);
-            // SAFETY: the masks keep the loads inside the n floats left of `src` and the
-            // stores inside each phase row (m + ⌈n/2⌉ ≤ wp).
-            unsafe {
-                let a = _mm512_maskz_loadu_ps(lanes(n), src[2 * m..].as_ptr());
-                let b = _mm512_maskz_loadu_ps(
-                    lanes(n.saturating_sub(16)),
-                    src.as_ptr().add((2 * m + 16).min(w)),
-                );
-                let e = _mm512_permutex2var_ps(a, even, b);
-                let o = _mm512_permutex2var_ps(a, odd, b);
-                _mm512_mask_storeu_ps(dst[m..].as_mut_ptr(), lanes(n.div_ceil(2)), e);
-                _mm512_mask_storeu_ps(dst[wp + m..].as_mut_ptr(), lanes(n / 2), o);
-            }
-            m += 16;
-        }
-        for ph in 0..2 {
-            let filled = (w + 1 - ph) / 2;
-            dst[ph * wp + filled..(ph + 1) * wp].fill(0.0);
-        }
-        return;
-    }
-    for ph in 0..s {
-        for m in 0..wp {
-            let c = s * m + ph;
-            dst[ph * wp + m] = if c < w { src[c] } else { 0.0 };
-        }
-    }
-}
-
-/// 16 bytes as f32 `b / d + offset`, the quotient as the corrected reciprocal product
-/// `q = b·r; q += (b − q·d)·r` (the operations, in order, of the scalar conversion in
-/// `ops::conv::source`, so the same bits).
+/// Splits one row of `w` columns into `dst[φ·wp + m] = col(s·m + φ)` (zero where
+/// `s·m + φ ≥ w`), `dst` of length `s·wp`, for the wide kernels' strides 1 and 2.
+/// `load(at, n)` gives columns `at..at + n` (n ≤ 16) in the low lanes of a vector.
 #[target_feature(enable = "avx512f")]
 #[inline]
-fn bytes_to_f32(x: __m128i, d: __m512, r: __m512, offset: __m512) -> __m512 {
-    let b = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(x));
-    let q = _mm512_mul_ps(b, r);
-    let e = _mm512_fnmadd_ps(q, d, b);
-    _mm512_add_ps(_mm512_fmadd_ps(e, r, q), offset)
-}
-
-/// [`split_row`] of the bytes `src` mapped by `b / d + offset` through the corrected
-/// reciprocal `r` (see [`bytes_to_f32`]): conversion and phase split in one pass, for
-/// strides 1 and 2 (the wide kernels' strides).
-#[target_feature(enable = "avx512f,avx512bw,avx512vl")]
-#[inline]
-fn split_bytes_row(src: &[u8], s: usize, wp: usize, [d, r, offset]: [f32; 3], dst: &mut [f32]) {
-    let w = src.len();
+fn split_row_by(
+    w: usize,
+    s: usize,
+    wp: usize,
+    dst: &mut [f32],
+    load: impl Fn(usize, usize) -> __m512,
+) {
     debug_assert!(matches!(s, 1 | 2) && wp == w.div_ceil(s) && dst.len() >= s * wp);
-    let (dv, rv, ov) = (_mm512_set1_ps(d), _mm512_set1_ps(r), _mm512_set1_ps(offset));
-    let bytes = |at: usize, n: usize| {
-        let p = src[at..].as_ptr();
-        // SAFETY: a full load reads the 16 bytes at `at` (n = 16 of them are left); the
-        // mask keeps a partial one inside the n bytes left (none when n is 0).
-        let x = unsafe {
-            if n >= 16 {
-                _mm_loadu_si128(p as *const __m128i)
-            } else {
-                _mm_maskz_loadu_epi8(lanes(n), p as *const i8)
-            }
-        };
-        bytes_to_f32(x, dv, rv, ov)
-    };
     if s == 1 {
         let mut m = 0;
         while m < w {
             let n = (w - m).min(16);
             // SAFETY: the mask keeps the store inside the row's n floats left of m.
-            unsafe { _mm512_mask_storeu_ps(dst[m..].as_mut_ptr(), lanes(n), bytes(m, n)) };
+            unsafe { _mm512_mask_storeu_ps(dst[m..].as_mut_ptr(), lanes(n), load(m, n)) };
             m += 16;
         }
         return;
@@ -135,8 +69,8 @@ fn split_bytes_row(src: &[u8], s: usize, wp: usize, [d, r, offset]: [f32; 3], ds
     let mut m = 0;
     while 2 * m < w {
         let n = (w - 2 * m).min(32);
-        let a = bytes(2 * m, n.min(16));
-        let b = bytes((2 * m + 16).min(w), n.saturating_sub(16));
+        let a = load(2 * m, n.min(16));
+        let b = load((2 * m + 16).min(w), n.saturating_sub(16));
         let e = _mm512_permutex2var_ps(a, even, b);
         let o = _mm512_permutex2var_ps(a, odd, b);
         // SAFETY: the stores stay inside each phase row (m + ⌈n/2⌉ ≤ wp).
@@ -154,21 +88,18 @@ fn split_bytes_row(src: &[u8], s: usize, wp: usize, [d, r, offset]: [f32; 3], ds
     }
 }
 
-/// [`split_image`] of a u8 NCHW image mapped by `b / d + offset` (see [`bytes_to_f32`]),
-/// converting and splitting in one pass; strides 1 and 2.
-#[target_feature(enable = "avx512f,avx512bw,avx512vl")]
-pub(super) fn split_bytes_image(g: &ConvGeom, x: &[u8], quotient: [f32; 3], xs: &mut Vec<f32>) {
-    let (s, wp) = (g.stride, split_width(g));
-    assert!(matches!(s, 1 | 2) && x.len() >= g.in_len());
+/// Every row of an image split into `xs` (resized to [`split_len`], its padding zeroed):
+/// `row(at, dst)` writes the phase rows of the input row starting at element `at`.
+#[inline(always)]
+fn split_rows(g: &ConvGeom, xs: &mut Vec<f32>, mut row: impl FnMut(usize, &mut [f32])) {
+    assert!(
+        matches!(g.stride, 1 | 2),
+        "wide kernels split strides 1 and 2"
+    );
+    let pitch = g.stride * split_width(g);
     xs.resize(split_len(g), 0.0);
     for r in 0..g.c_in * g.h {
-        split_bytes_row(
-            &x[r * g.w..(r + 1) * g.w],
-            s,
-            wp,
-            quotient,
-            &mut xs[r * s * wp..(r + 1) * s * wp],
-        );
+        row(r * g.w, &mut xs[r * pitch..(r + 1) * pitch]);
     }
     let n = xs.len();
     xs[n - SPLIT_PAD..].fill(0.0);
@@ -177,18 +108,55 @@ pub(super) fn split_bytes_image(g: &ConvGeom, x: &[u8], quotient: [f32; 3], xs: 
 /// Splits a whole NCHW image `x` into `xs` (resized to [`split_len`]).
 #[target_feature(enable = "avx512f")]
 pub(super) fn split_image(g: &ConvGeom, x: &[f32], xs: &mut Vec<f32>) {
-    let (s, wp) = (g.stride, split_width(g));
-    xs.resize(split_len(g), 0.0);
-    for r in 0..g.c_in * g.h {
-        split_row(
-            &x[r * g.w..(r + 1) * g.w],
-            s,
-            wp,
-            &mut xs[r * s * wp..(r + 1) * s * wp],
-        );
-    }
-    let n = xs.len();
-    xs[n - SPLIT_PAD..].fill(0.0);
+    assert!(x.len() >= g.in_len());
+    split_rows(g, xs, |at, dst| {
+        let src = &x[at..at + g.w];
+        split_row_by(g.w, g.stride, split_width(g), dst, |c, n| {
+            // SAFETY: the mask keeps the load inside the n floats at column c.
+            unsafe { _mm512_maskz_loadu_ps(lanes(n), src[c..].as_ptr()) }
+        })
+    });
+}
+
+/// 16 bytes as f32 `b / d + offset`, the quotient as the corrected reciprocal product
+/// `q = b·r; q += (b − q·d)·r` (the operations, in order, of the scalar conversion in
+/// `ops::conv::source`, so the same bits).
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn bytes_to_f32(x: __m128i, d: __m512, r: __m512, offset: __m512) -> __m512 {
+    let b = _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(x));
+    let q = _mm512_mul_ps(b, r);
+    let e = _mm512_fnmadd_ps(q, d, b);
+    _mm512_add_ps(_mm512_fmadd_ps(e, r, q), offset)
+}
+
+/// [`split_image`] of a u8 NCHW image mapped by `b / d + offset` through the corrected
+/// reciprocal `r` (see [`bytes_to_f32`]), converting and splitting in one pass.
+#[target_feature(enable = "avx512f,avx512bw,avx512vl")]
+pub(super) fn split_bytes_image(
+    g: &ConvGeom,
+    x: &[u8],
+    [d, r, offset]: [f32; 3],
+    xs: &mut Vec<f32>,
+) {
+    assert!(x.len() >= g.in_len());
+    let (dv, rv, ov) = (_mm512_set1_ps(d), _mm512_set1_ps(r), _mm512_set1_ps(offset));
+    split_rows(g, xs, |at, dst| {
+        let src = &x[at..at + g.w];
+        split_row_by(g.w, g.stride, split_width(g), dst, |c, n| {
+            let p = src[c..].as_ptr();
+            // SAFETY: a full load reads the 16 bytes at column c (n = 16 of them are
+            // left); the mask keeps a partial one inside the n bytes left (none at n = 0).
+            let v = unsafe {
+                if n >= 16 {
+                    _mm_loadu_si128(p as *const __m128i)
+                } else {
+                    _mm_maskz_loadu_epi8(lanes(n), p as *const i8)
+                }
+            };
+            bytes_to_f32(v, dv, rv, ov)
+        })
+    });
 }
 
 /// R output rows × V vectors × C channels, starting at row `oy`, column `ox0`, channel

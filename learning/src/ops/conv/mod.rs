@@ -28,6 +28,14 @@ thread_local! {
     static SCRATCH: std::cell::Cell<Scratch> = std::cell::Cell::new(Scratch::default());
 }
 
+/// `f` on this thread's conversion buffers.
+fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
+    let mut scratch = SCRATCH.take();
+    let r = f(&mut scratch);
+    SCRATCH.set(scratch);
+    r
+}
+
 /// Images per block of the weight-gradient sum (fixed, for thread-count independence).
 const GRAD_BLOCK: usize = 4;
 
@@ -111,15 +119,15 @@ fn run_forward(
     // Each image's output zeroed just before its kernel overwrites it (see
     // `memory::zeroed_chunks`; cheaper than `calloc` zeroing the batch on this thread).
     let (out, _) = memory::zeroed_chunks(n * ol, ol, parallel, |i, o| {
-        let mut scratch = SCRATCH.take();
-        if wide {
-            let xs = source.image_split(i, geom, &mut scratch);
-            k::forward_image_split(geom, xs, &wp, bias, relu, o);
-        } else {
-            let x = source.image(i, geom, &mut scratch);
-            k::forward_image(geom, x, &wp, bias, relu, o);
-        }
-        SCRATCH.set(scratch);
+        with_scratch(|scratch| {
+            if wide {
+                let xs = source.image_split(i, geom, scratch);
+                k::forward_image_split(geom, xs, &wp, bias, relu, o);
+            } else {
+                let x = source.image(i, geom, scratch);
+                k::forward_image(geom, x, &wp, bias, relu, o);
+            }
+        })
     });
     out
 }
@@ -148,7 +156,6 @@ fn grad_block(
     let mut dwp = vec![0.0f32; g.blocks() * g.k() * LANES];
     let mut db = vec![0.0f32; g.c_out];
     let mut dyt = vec![0.0f32; pix * cp];
-    let mut scratch = SCRATCH.take();
     let mut igrad_scratch = Vec::new();
     let start = block * GRAD_BLOCK;
     let mut secs = [0.0; 2];
@@ -157,8 +164,7 @@ fn grad_block(
         let gyn = &gy.data()[n * ol..(n + 1) * ol];
         let yn = &y.data()[n * ol..(n + 1) * ol];
         k::output_grad_to_pixel_major(g, gyn, yn, conv.relu, &mut dyt, &mut db);
-        let x = conv.source.image(n, g, &mut scratch);
-        k::weight_grad_image(g, x, &dyt, &mut dwp);
+        with_scratch(|s| k::weight_grad_image(g, conv.source.image(n, g, s), &dyt, &mut dwp));
         secs[0] += profile::since(t);
         if let Some(dx) = dx.as_deref_mut() {
             let t = profile::now();
@@ -174,7 +180,6 @@ fn grad_block(
             secs[1] += profile::since(t);
         }
     }
-    SCRATCH.set(scratch);
     (dwp, db, secs)
 }
 

@@ -193,10 +193,19 @@ impl Source {
             }
             // Bytes to the split layout in one pass where the conversion is the reciprocal
             // product (the wide kernels run at the AVX-512 level, which has FMA).
-            Source::Pixels { images, map, shift } if map.recip.is_some() => {
-                let q = [map.divisor, map.recip.unwrap_or(0.0), map.offset];
+            Source::Pixels {
+                images,
+                map:
+                    ByteMap {
+                        divisor,
+                        offset,
+                        recip: Some(r),
+                        ..
+                    },
+                shift,
+            } => {
                 let bytes = Self::pixels(images, shift, n, g, &mut scratch.bytes);
-                k::split_bytes_image(g, bytes, q, &mut scratch.split);
+                k::split_bytes_image(g, bytes, [*divisor, *r, *offset], &mut scratch.split);
             }
             Source::Pixels { images, map, shift } => {
                 let bytes = Self::pixels(images, shift, n, g, &mut scratch.bytes);
