@@ -89,7 +89,8 @@ pub fn run(a: DiffArgs) -> Result<()> {
 #[derive(Args)]
 pub struct CalibrateArgs {
     /// Condition set to calibrate on (see `vtlift eval --help`): the collection conditions or
-    /// fresh `sample:` sets. The study's test conditions are refused: they are held out.
+    /// fresh `sample:` sets, or their union (`study-collection+sample:physics_ood:8100000:30`).
+    /// A set holding any of the study's test conditions is refused: they are held out.
     #[arg(long, default_value = "study-collection")]
     pub conditions: String,
     /// Comma-separated fixed controllers to run on every condition.
@@ -112,17 +113,17 @@ pub struct CalibrateArgs {
 
 pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     needs_mujoco("calibrate")?;
-    if a.conditions.starts_with("study-test") {
-        anyhow::bail!(
-            "`--conditions {}`: the study's test conditions are held out; calibrate on study-collection or sample:DOMAIN:SEED:COUNT",
-            a.conditions
-        );
-    }
     let text = std::fs::read_to_string(&a.grid)
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.grid.display()))?;
     let rows = vtlift_eval::calibrate::Grid::expand(&text, &a.grid.display().to_string())?;
     let ms = vtlift_eval::methods::resolve(&a.methods)?;
     let conds = vtlift_eval::conditions::resolve(&a.conditions)?;
+    if vtlift_eval::conditions::includes_study_test(&conds) {
+        anyhow::bail!(
+            "`--conditions {}`: includes the study's test conditions, which are held out; calibrate on study-collection or sample:DOMAIN:SEED:COUNT (join sets with +)",
+            a.conditions
+        );
+    }
     vtlift_files::check_output_dir(&a.out)?;
     let command = format!(
         "vtlift calibrate --conditions {} --methods {} --grid {} --out {}",

@@ -12,7 +12,7 @@ pub struct EvalArgs {
     /// Comma-separated methods (fixed: script, ffb, reactive, reactive-guard).
     #[arg(long, default_value = "script,ffb,reactive,reactive-guard")]
     pub methods: String,
-    /// Condition set: study-test, study-test:DOMAIN, study-branch, sample:DOMAIN:SEED:COUNT or a CSV.
+    /// Condition set: study-test, study-test:DOMAIN, study-branch, sample:DOMAIN:SEED:COUNT or a CSV; several joined by `+` are their union.
     #[arg(long, default_value = "study-test")]
     pub conditions: String,
     #[command(flatten)]

@@ -9,8 +9,54 @@ use vtlift_sim::protocol::sampler;
 /// - `study-test` (120), `study-test:DOMAIN` (30), `study-branch` (12),
 ///   `study-collection` (336), `study-train` / `study-val` / `study-calibration`;
 /// - `sample:DOMAIN:FIRST_SEED:COUNT`: new conditions from the sampler;
-/// - a path to a CSV file with the study's columns.
+/// - a path to a CSV file with the study's columns;
+/// - several of these joined by `+` (their union, in order; a condition twice is an error).
 pub fn resolve(spec: &str) -> Result<Vec<Condition>, Error> {
+    if spec.contains('+') {
+        let mut all: Vec<Condition> = Vec::new();
+        let mut seen = std::collections::BTreeSet::new();
+        for part in spec.split('+') {
+            for c in resolve_one(part)? {
+                if !seen.insert(c.episode_id.clone()) {
+                    return Err(Error::Conditions {
+                        spec: spec.to_string(),
+                        reason: format!("condition `{}` is in the union twice", c.episode_id),
+                    });
+                }
+                all.push(c);
+            }
+        }
+        return Ok(all);
+    }
+    resolve_one(spec)
+}
+
+/// True if any of `conditions` is one of the study's 120 test conditions, however the set
+/// was named (a union, a CSV, a `sample:` set at a test seed): same episode id, same domain
+/// and seed, or the same box, physics and start.
+pub fn includes_study_test(conditions: &[Condition]) -> bool {
+    let physics = |c: &Condition| {
+        let mut v: Vec<u64> = c.half_size.iter().map(|x| x.to_bits()).collect();
+        v.extend(
+            c.cube_init
+                .iter()
+                .chain(&c.grasp_offset)
+                .map(|x| x.to_bits()),
+        );
+        v.extend([c.mass, c.friction, c.actuator_cap].map(f64::to_bits));
+        v
+    };
+    let test = condition::study_test_conditions();
+    conditions.iter().any(|c| {
+        test.iter().any(|t| {
+            t.episode_id == c.episode_id
+                || (t.domain == c.domain && t.seed == c.seed)
+                || physics(t) == physics(c)
+        })
+    })
+}
+
+fn resolve_one(spec: &str) -> Result<Vec<Condition>, Error> {
     let bad = |reason: String| Error::Conditions {
         spec: spec.to_string(),
         reason,
@@ -58,7 +104,7 @@ pub fn resolve(spec: &str) -> Result<Vec<Condition>, Error> {
         return condition::parse_conditions_csv(&text, spec).map_err(|e| bad(e.to_string()));
     }
     Err(bad(
-        "unknown: use study-test, study-test:DOMAIN, study-branch, study-collection, sample:DOMAIN:SEED:COUNT or a CSV path".into(),
+        "unknown: use study-test, study-test:DOMAIN, study-branch, study-collection, sample:DOMAIN:SEED:COUNT or a CSV path (join sets with +)".into(),
     ))
 }
 
@@ -85,5 +131,25 @@ mod tests {
             }
         }
         assert_eq!(resolve("study-test:id").unwrap().len(), 30);
+    }
+
+    #[test]
+    fn a_union_concatenates_and_refuses_a_condition_twice() {
+        let u = resolve("study-test:id+sample:physics_ood:5:3").unwrap();
+        assert_eq!(u.len(), 33);
+        assert_eq!(u[30].episode_id, "physics_ood_s5");
+        assert!(includes_study_test(&u));
+        assert!(!includes_study_test(&u[30..]));
+        assert!(!includes_study_test(&resolve("study-collection").unwrap()));
+        // The sampler at a test seed is the test condition under another name.
+        let first = &condition::study_test_conditions()[0];
+        let spec = format!("sample:{}:{}:1", first.domain.name(), first.seed);
+        assert!(includes_study_test(&resolve(&spec).unwrap()), "{spec}");
+        let e = resolve("sample:id:5:3+sample:id:6:3")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`id_s6` is in the union twice"), "{e}");
+        let e = resolve("study-test:id+nope").unwrap_err().to_string();
+        assert!(e.contains("`nope`"), "{e}");
     }
 }

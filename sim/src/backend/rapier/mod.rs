@@ -68,6 +68,13 @@ pub enum PadJoint {
     Impulse,
 }
 
+/// rapier's own `normalized_max_corrective_velocity` (m/s).
+const RAPIER_MAX_CORRECTIVE_VELOCITY: f64 = 3.0;
+
+fn is_rapier_corrective_velocity(v: &f64) -> bool {
+    *v == RAPIER_MAX_CORRECTIVE_VELOCITY
+}
+
 impl PadJoint {
     fn is_multibody(&self) -> bool {
         *self == PadJoint::Multibody
@@ -120,6 +127,18 @@ pub struct RapierParams {
     pub prediction_distance: f64,
     /// Which body carries each finger's collision hull (default `finger`, as robosuite).
     pub hull_mount: HullMount,
+    /// Fastest speed at which the solver pushes a penetration out (m/s; rapier
+    /// `normalized_max_corrective_velocity`, default 3, rapier's own).
+    ///
+    /// Why it matters: when a tilting box swings its edge into a finger hull, the contact
+    /// starts millimetres deep and rapier's stiff contact pushes it out within a substep, a
+    /// 30–70 N one-substep spike on the finger. MuJoCo's soft contact (solref 0.02 s on the
+    /// hull) pushes it out over tens of milliseconds at a few newtons. A low cap limits only
+    /// deep penetrations; the shallow ones of an ordinary hold correct below it. Left out of
+    /// the serialised settings at 3, so the physics hash of every result made before the field
+    /// existed stands.
+    #[serde(skip_serializing_if = "is_rapier_corrective_velocity")]
+    pub max_corrective_velocity: f64,
     /// How the pads are joined (default `multibody`; an experiment of issue 21). Left out of
     /// the serialised settings at its default, so the physics hash of every result made
     /// before the field existed stands.
@@ -174,6 +193,7 @@ impl RapierParams {
                 self.static_contact_damping_ratio,
             ),
             ("friction_loss_velocity", self.friction_loss_velocity),
+            ("max_corrective_velocity", self.max_corrective_velocity),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return bad(name, v, "must be positive and finite");
@@ -207,6 +227,7 @@ impl Default for RapierParams {
             pad_damping: 300.0,
             prediction_distance: 0.002,
             hull_mount: HullMount::Finger,
+            max_corrective_velocity: RAPIER_MAX_CORRECTIVE_VELOCITY,
             pad_joint: PadJoint::Multibody,
         }
     }
@@ -244,5 +265,16 @@ mod tests {
         let text = serde_json::to_string(&i).unwrap();
         assert!(text.contains(r#""pad_joint":"impulse""#), "{text}");
         assert_eq!(RapierParams::from_json(&text, "i").unwrap(), i);
+        // Likewise the corrective-velocity cap at rapier's own value.
+        let d = RapierParams {
+            max_corrective_velocity: 3.0,
+            ..RapierParams::default()
+        };
+        assert!(!serde_json::to_string(&d).unwrap().contains("corrective"));
+        let c = RapierParams::from_json(r#"{"max_corrective_velocity": 0.05}"#, "f").unwrap();
+        let text = serde_json::to_string(&c).unwrap();
+        assert!(text.contains(r#""max_corrective_velocity":0.05"#), "{text}");
+        let e = RapierParams::from_json(r#"{"max_corrective_velocity": 0}"#, "f").unwrap_err();
+        assert!(e.to_string().contains("max_corrective_velocity"), "{e}");
     }
 }

@@ -80,6 +80,7 @@ impl RapierBackend {
         // Keep contact points fresh every step: recycled manifolds would hide small motions
         // from the per-substep force trace.
         ip.contact_recycling = false;
+        ip.normalized_max_corrective_velocity = self.params.max_corrective_velocity as f32;
         pw
     }
 
