@@ -20,8 +20,10 @@ use std::collections::BTreeMap;
 /// History: 1 — first provenance-keyed results; 2 — robosuite's finger and hand collision
 /// hulls replace the primitive boxes (both engines), rapier recalibrated on the collection
 /// conditions; 3 — observations with robosuite's `lite_physics` timing (one substep stale,
-/// `LiftEnv::set_lite_observations`), as the study's robosuite 1.5.1 made them.
-pub const BEHAVIOUR_VERSION: u32 = 3;
+/// `LiftEnv::set_lite_observations`), as the study's robosuite 1.5.1 made them; 4 — rapier
+/// pushes penetrations out at most at 0.005 m/s (`RapierParams::max_corrective_velocity`,
+/// calibrated on the collection conditions and fresh samples of every domain).
+pub const BEHAVIOUR_VERSION: u32 = 4;
 
 static COMMIT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
 

@@ -15,11 +15,11 @@ use vtlift_sim::episode::{run_episode, RunOptions};
 use vtlift_sim::provenance::BEHAVIOUR_VERSION;
 
 /// The behaviour version the hashes below belong to.
-const GOLDEN_VERSION: u32 = 3;
+const GOLDEN_VERSION: u32 = 4;
 
 /// (backend, method, episode id) → trajectory hash, at [`GOLDEN_VERSION`].
 const GOLDEN: &[(&str, &str, &str, &str)] = &[
-    ("rapier", "script", "id_000", "c3c57fdb42542980"),
+    ("rapier", "script", "id_000", "f528717fbacafd20"),
     ("rapier", "ffb", "id_000", "21e0e87fffd643f1"),
     (
         "rapier",
@@ -99,7 +99,7 @@ fn mujoco_episodes_match_the_golden_hashes_of_this_behaviour_version() {
 const GOLDEN_PHYSICS: &[(&str, &str)] = &[
     (
         "rapier",
-        "7c67b99ebc9fd1177f02612b8e7b2748fd5b7b01e215df7a785dc53c644c6610",
+        "9373e3c56be076e184c709d20afa03a45153b2cf2fb069bbb0351566050d00ca",
     ),
     (
         "mujoco",

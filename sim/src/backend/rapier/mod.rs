@@ -68,13 +68,6 @@ pub enum PadJoint {
     Impulse,
 }
 
-/// rapier's own `normalized_max_corrective_velocity` (m/s).
-const RAPIER_MAX_CORRECTIVE_VELOCITY: f64 = 3.0;
-
-fn is_rapier_corrective_velocity(v: &f64) -> bool {
-    *v == RAPIER_MAX_CORRECTIVE_VELOCITY
-}
-
 impl PadJoint {
     fn is_multibody(&self) -> bool {
         *self == PadJoint::Multibody
@@ -128,16 +121,14 @@ pub struct RapierParams {
     /// Which body carries each finger's collision hull (default `finger`, as robosuite).
     pub hull_mount: HullMount,
     /// Fastest speed at which the solver pushes a penetration out (m/s; rapier
-    /// `normalized_max_corrective_velocity`, default 3, rapier's own).
+    /// `normalized_max_corrective_velocity`, rapier's own 3; default 0.005 from behaviour
+    /// version 4, calibrated in `sim/CALIBRATION.md`).
     ///
     /// Why it matters: when a tilting box swings its edge into a finger hull, the contact
     /// starts millimetres deep and rapier's stiff contact pushes it out within a substep, a
     /// 30–70 N one-substep spike on the finger. MuJoCo's soft contact (solref 0.02 s on the
     /// hull) pushes it out over tens of milliseconds at a few newtons. A low cap limits only
-    /// deep penetrations; the shallow ones of an ordinary hold correct below it. Left out of
-    /// the serialised settings at 3, so the physics hash of every result made before the field
-    /// existed stands.
-    #[serde(skip_serializing_if = "is_rapier_corrective_velocity")]
+    /// deep penetrations; the shallow ones of an ordinary hold correct below it.
     pub max_corrective_velocity: f64,
     /// How the pads are joined (default `multibody`; an experiment of issue 21). Left out of
     /// the serialised settings at its default, so the physics hash of every result made
@@ -227,7 +218,7 @@ impl Default for RapierParams {
             pad_damping: 300.0,
             prediction_distance: 0.002,
             hull_mount: HullMount::Finger,
-            max_corrective_velocity: RAPIER_MAX_CORRECTIVE_VELOCITY,
+            max_corrective_velocity: 0.005,
             pad_joint: PadJoint::Multibody,
         }
     }
@@ -265,12 +256,15 @@ mod tests {
         let text = serde_json::to_string(&i).unwrap();
         assert!(text.contains(r#""pad_joint":"impulse""#), "{text}");
         assert_eq!(RapierParams::from_json(&text, "i").unwrap(), i);
-        // Likewise the corrective-velocity cap at rapier's own value.
-        let d = RapierParams {
+        // The corrective-velocity cap is always written (its default is not rapier's own), and
+        // rapier's own value reads back as itself, not as the default.
+        let r = RapierParams {
             max_corrective_velocity: 3.0,
             ..RapierParams::default()
         };
-        assert!(!serde_json::to_string(&d).unwrap().contains("corrective"));
+        let text = serde_json::to_string(&r).unwrap();
+        assert!(text.contains(r#""max_corrective_velocity":3.0"#), "{text}");
+        assert_eq!(RapierParams::from_json(&text, "r").unwrap(), r);
         let c = RapierParams::from_json(r#"{"max_corrective_velocity": 0.05}"#, "f").unwrap();
         let text = serde_json::to_string(&c).unwrap();
         assert!(text.contains(r#""max_corrective_velocity":0.05"#), "{text}");
