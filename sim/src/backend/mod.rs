@@ -161,6 +161,10 @@ pub trait Backend: Send {
 
     /// The force each finger actuator applied in the last substep (N).
     fn finger_forces(&self) -> [f64; 2];
+
+    /// The engine itself, for experiments that reach past this interface (e.g. MuJoCo's own
+    /// contact list and geom poses through `MujocoBackend::mj`).
+    fn as_any(&self) -> &dyn std::any::Any;
 }
 
 /// Creates a backend of the given engine for the built-in Panda.

@@ -299,4 +299,8 @@ impl Backend for MujocoBackend {
         let f = m.sim.actuator_force();
         [f[m.actuators[0]], f[m.actuators[1]]]
     }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
 }

@@ -370,4 +370,8 @@ impl Backend for RapierBackend {
     fn finger_forces(&self) -> [f64; 2] {
         self.world().forces
     }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
 }
