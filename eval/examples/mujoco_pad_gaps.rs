@@ -83,13 +83,7 @@ fn main() -> Result<()> {
     let (mut near, mut missed, mut one_sided) = (0, 0, 0);
     for (t, action) in tr.actions.iter().enumerate() {
         let sim = env.sim_mut();
-        let a = action.map(|v| v.clamp(-1.0, 1.0));
-        let site = sim.grip_site_pose();
-        sim.osc_mut()
-            .set_goal_delta(&[a[0], a[1], a[2], a[3], a[4], a[5]], &site);
-        sim.gripper_mut().apply(a[6]);
-        let targets = sim.gripper().targets();
-        sim.backend_mut().set_finger_targets(targets)?;
+        sim.begin_action(action)?;
         for j in 0..25 {
             let s = sim.substep(j)?;
             let k = t * 25 + j;

@@ -66,19 +66,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         at as f64 * 0.002
     );
 
-    // Replay the executed actions substep by substep (what `Sim::step_action` does), checking
+    // Replay the executed actions substep by substep (`Sim::begin_action`, then each substep), checking
     // that the replay is the recorded episode.
     let mut env = LiftEnv::new(engine(), false)?;
     env.reset(&condition)?;
     for (t, action) in tr.actions.iter().enumerate() {
         let sim = env.sim_mut();
-        let a = action.map(|v| v.clamp(-1.0, 1.0));
-        let site = sim.grip_site_pose();
-        sim.osc_mut()
-            .set_goal_delta(&[a[0], a[1], a[2], a[3], a[4], a[5]], &site);
-        sim.gripper_mut().apply(a[6]);
-        let targets = sim.gripper().targets();
-        sim.backend_mut().set_finger_targets(targets)?;
+        sim.begin_action(action)?;
         for j in 0..25 {
             let s = sim.substep(j)?;
             let k = t * 25 + j;

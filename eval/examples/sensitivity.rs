@@ -53,17 +53,17 @@ fn main() -> Result<()> {
     let spec = args
         .first()
         .map_or("sample:combined_ood:4242:30", String::as_str);
-    if spec.starts_with("study-test") {
-        return Err(
-            "the study's test conditions are held out; use sample: or collection conditions".into(),
-        );
-    }
     let methods: Vec<&str> = args
         .get(1)
         .map_or("ffb,reactive", String::as_str)
         .split(',')
         .collect();
     let conds = vtlift_eval::conditions::resolve(spec)?;
+    if vtlift_eval::conditions::includes_study_test(&conds) {
+        return Err(
+            "the study's test conditions are held out; use sample: or collection conditions".into(),
+        );
+    }
     println!(
         "{} conditions ({spec}) × {} methods; box start shifted along x",
         conds.len(),

@@ -47,12 +47,15 @@ pub fn includes_study_test(conditions: &[Condition]) -> bool {
         v
     };
     let test = condition::study_test_conditions();
+    let ids: std::collections::BTreeSet<&str> =
+        test.iter().map(|t| t.episode_id.as_str()).collect();
+    let seeds: std::collections::BTreeSet<_> =
+        test.iter().map(|t| (t.domain.name(), t.seed)).collect();
+    let boxes: std::collections::BTreeSet<Vec<u64>> = test.iter().map(physics).collect();
     conditions.iter().any(|c| {
-        test.iter().any(|t| {
-            t.episode_id == c.episode_id
-                || (t.domain == c.domain && t.seed == c.seed)
-                || physics(t) == physics(c)
-        })
+        ids.contains(c.episode_id.as_str())
+            || seeds.contains(&(c.domain.name(), c.seed))
+            || boxes.contains(&physics(c))
     })
 }
 

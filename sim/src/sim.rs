@@ -148,14 +148,7 @@ impl Sim {
         action: &[f64; 7],
         mut on_substep: impl FnMut(&Substep),
     ) -> Result<()> {
-        check_finite("action", action)?;
-        let a: [f64; 7] = action.map(|v| v.clamp(-1.0, 1.0));
-        let site = self.grip_site_pose();
-        self.osc
-            .set_goal_delta(&[a[0], a[1], a[2], a[3], a[4], a[5]], &site);
-        self.gripper.apply(a[6]);
-        self.backend.set_finger_targets(self.gripper.targets())?;
-        self.peak = [0.0; 2];
+        self.begin_action(action)?;
         for index in 0..scene::SUBSTEPS {
             if index + 1 == scene::SUBSTEPS {
                 self.before_last = Some(self.snapshot());
@@ -164,6 +157,22 @@ impl Sim {
             on_substep(&s);
         }
         self.actions += 1;
+        Ok(())
+    }
+
+    /// Takes `action` as the goal of the next [`scene::SUBSTEPS`] substeps (clipped to
+    /// [-1, 1]: OSC goal from the grip site's pose now, gripper rate, finger targets) without
+    /// stepping; [`Sim::step_action`] then runs them. For replays that look at the engine
+    /// between substeps.
+    pub fn begin_action(&mut self, action: &[f64; 7]) -> Result<()> {
+        check_finite("action", action)?;
+        let a: [f64; 7] = action.map(|v| v.clamp(-1.0, 1.0));
+        let site = self.grip_site_pose();
+        self.osc
+            .set_goal_delta(&[a[0], a[1], a[2], a[3], a[4], a[5]], &site);
+        self.gripper.apply(a[6]);
+        self.backend.set_finger_targets(self.gripper.targets())?;
+        self.peak = [0.0; 2];
         Ok(())
     }
 
