@@ -62,15 +62,7 @@ fn main() -> Result<()> {
     let ep = run_episode(&mut env, policy()?.as_mut(), &condition, opts)?;
     let tr = ep.trajectory.ok_or("no trajectory")?;
     // The episode's peak substep, whose lead-up is printed.
-    let mut at = (0.0f64, 0usize);
-    for (t, subs) in tr.substeps.iter().enumerate() {
-        for (j, s) in subs.iter().enumerate() {
-            let n = s.tactile[0].max(s.tactile[3]);
-            if n > at.0 {
-                at = (n, t * 25 + j);
-            }
-        }
-    }
+    let at = tr.peak_substep();
     let window = at.1.saturating_sub(12)..=at.1 + 3;
 
     let mut env = LiftEnv::new(engine(), false)?;

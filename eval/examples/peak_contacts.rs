@@ -52,15 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let ep = run_episode(&mut env, policy()?.as_mut(), &condition, opts)?;
     let tr = ep.trajectory.ok_or("no trajectory")?;
-    let (mut peak, mut at) = (0.0f64, 0usize);
-    for (t, subs) in tr.substeps.iter().enumerate() {
-        for (j, s) in subs.iter().enumerate() {
-            let n = s.tactile[0].max(s.tactile[3]);
-            if n > peak {
-                (peak, at) = (n, t * 25 + j);
-            }
-        }
-    }
+    let (peak, at) = tr.peak_substep();
     println!(
         "peak finger normal {peak:.2} N at substep {at} ({:.3} s)",
         at as f64 * 0.002

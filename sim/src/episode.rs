@@ -49,6 +49,23 @@ pub struct Trajectory {
     pub shadow_actions: Vec<(usize, [f64; 2])>,
 }
 
+impl Trajectory {
+    /// The largest per-finger normal force of the episode (N, the larger of the two fingers'
+    /// sums) and the substep it came in (counted from the first action, 25 per action).
+    pub fn peak_substep(&self) -> (f64, usize) {
+        let mut peak = (0.0f64, 0usize);
+        for (t, subs) in self.substeps.iter().enumerate() {
+            for (j, s) in subs.iter().enumerate() {
+                let n = s.tactile[0].max(s.tactile[3]);
+                if n > peak.0 {
+                    peak = (n, t * subs.len() + j);
+                }
+            }
+        }
+        peak
+    }
+}
+
 /// One line of `episodes.jsonl`: identity, outcomes and counters of one execution.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRecord {
@@ -287,4 +304,33 @@ pub fn run_episode(
     });
     env.set_teaching_view(false);
     Ok(Episode { record, trajectory })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn peak_substep_finds_either_fingers_largest_normal() {
+        let forces = |n1: f64, n2: f64| SubstepForces {
+            tactile: [n1, 9.0, 9.0, n2, 9.0, 9.0],
+            ..Default::default()
+        };
+        let mut substeps = vec![vec![forces(1.0, 0.5); 25]; 3];
+        substeps[1][7] = forces(0.2, 4.0);
+        substeps[2][3] = forces(3.9, 0.0);
+        let tr = Trajectory {
+            condition: crate::condition::study_test_conditions()[0].clone(),
+            method: "ffb".into(),
+            backend: "rapier".into(),
+            observations: vec![],
+            actions: vec![],
+            substeps,
+            provenance: None,
+            decisions: vec![],
+            teaching_frames: vec![],
+            shadow_actions: vec![],
+        };
+        assert_eq!(tr.peak_substep(), (4.0, 25 + 7));
+    }
 }
