@@ -246,11 +246,15 @@ pub(super) unsafe fn weight_grad_image(g: &ConvGeom, x: &[f32], dyt: &[f32], dwp
     }
 }
 
-/// `dyt[p][c] = mask(dy[c][p])`, `db[c] += Σ_p` for `c_out = 16`, summing each channel in
-/// 16 lanes (pixel `p` in lane `p % 16`) reduced as `_mm512_reduce_add_ps` does, so that
-/// `db` has the AVX-512 kernel's bits.
+/// Pixels fetched ahead in [`output_grad_to_pixel_major16`] (as in the AVX-512 kernel).
+const PREFETCH_PIXELS: usize = 128;
+
+/// `dyt[p][c] = mask(dy[c][p])`, `db[c] += Σ_p` for `c_out = 16`, eight pixels of the 16
+/// channels at a time, transposed in registers. Each channel is summed in 16 lanes (pixel
+/// `p` in lane `p % 16`: even groups of eight in the low half, odd in the high) and reduced
+/// as `_mm512_reduce_add_ps` does, so `dyt` and `db` have the AVX-512 kernel's bits.
 #[target_feature(enable = "avx2,fma")]
-pub(super) fn output_grad_to_pixel_major16(
+pub(super) unsafe fn output_grad_to_pixel_major16(
     pix: usize,
     dy: &[f32],
     y: &[f32],
@@ -258,25 +262,99 @@ pub(super) fn output_grad_to_pixel_major16(
     dyt: &mut [f32],
     db: &mut [f32],
 ) {
-    let mut sums = [[0.0f32; 16]; 16];
-    for c in 0..16 {
-        let (dyc, yc) = (&dy[c * pix..(c + 1) * pix], &y[c * pix..(c + 1) * pix]);
-        let sc = &mut sums[c];
-        for (p0, chunk) in dyc.chunks(16).enumerate() {
-            let mut v = [0.0f32; 16];
-            for (j, &d) in chunk.iter().enumerate() {
-                let p = p0 * 16 + j;
-                v[j] = if relu && !(yc[p] > 0.0) { 0.0 } else { d };
-                dyt[p * LANES + c] = v[j];
-            }
-            for j in 0..16 {
-                sc[j] += v[j];
+    let zero = _mm256_setzero_ps();
+    // sums[half][c]: lanes 0–7 (half 0) and 8–15 (half 1) of channel c's 16-lane sum. (The
+    // 16-lane kernels also add the last group's zero lanes, which changes no sum that
+    // starts at +0.)
+    let mut sums = [[zero; 16]; 2];
+    let mut p = 0;
+    while p < pix {
+        let n = 8.min(pix - p);
+        let mask = tail_mask(n);
+        let mut r = [zero; 16];
+        for (c, rc) in r.iter_mut().enumerate() {
+            // SAFETY: channel c holds pixels p..p+n; the mask limits the reads to them. A
+            // prefetch needs no valid address (it is dropped past the buffer).
+            unsafe {
+                let ahead = c * pix + p + PREFETCH_PIXELS;
+                _mm_prefetch::<_MM_HINT_T0>(dy.as_ptr().wrapping_add(ahead) as *const i8);
+                if relu {
+                    _mm_prefetch::<_MM_HINT_T0>(y.as_ptr().wrapping_add(ahead) as *const i8);
+                }
+                let g = _mm256_maskload_ps(dy.as_ptr().add(c * pix + p), mask);
+                *rc = if relu {
+                    let yv = _mm256_maskload_ps(y.as_ptr().add(c * pix + p), mask);
+                    _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(yv, zero), g)
+                } else {
+                    g
+                };
             }
         }
+        let half = (p / 8) % 2;
+        for (sc, rc) in sums[half].iter_mut().zip(&r) {
+            *sc = _mm256_add_ps(*sc, *rc);
+        }
+        let lo = transpose8(&r[..8]);
+        let hi = transpose8(&r[8..]);
+        for j in 0..n {
+            // SAFETY: dyt holds pix·16 floats and pixel p + j < pix.
+            unsafe {
+                let d = dyt.as_mut_ptr().add((p + j) * LANES);
+                _mm256_storeu_ps(d, lo[j]);
+                _mm256_storeu_ps(d.add(8), hi[j]);
+            }
+        }
+        p += n;
     }
     for c in 0..16 {
-        db[c] += reduce_add16(&sums[c]);
+        let mut lanes = [0.0f32; 16];
+        // SAFETY: `lanes` holds 16 floats.
+        unsafe {
+            _mm256_storeu_ps(lanes.as_mut_ptr(), sums[0][c]);
+            _mm256_storeu_ps(lanes.as_mut_ptr().add(8), sums[1][c]);
+        }
+        db[c] += reduce_add16(&lanes);
     }
+}
+
+/// A load mask of the first `n` (≤ 8) lanes.
+#[target_feature(enable = "avx2")]
+#[inline]
+fn tail_mask(n: usize) -> __m256i {
+    let idx = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    _mm256_cmpgt_epi32(_mm256_set1_epi32(n as i32), idx)
+}
+
+/// The 8 × 8 transpose of rows `r[0..8]` (row `i`, lane `j` → row `j`, lane `i`).
+#[target_feature(enable = "avx2")]
+#[inline]
+fn transpose8(r: &[__m256]) -> [__m256; 8] {
+    let t0 = _mm256_unpacklo_ps(r[0], r[1]);
+    let t1 = _mm256_unpackhi_ps(r[0], r[1]);
+    let t2 = _mm256_unpacklo_ps(r[2], r[3]);
+    let t3 = _mm256_unpackhi_ps(r[2], r[3]);
+    let t4 = _mm256_unpacklo_ps(r[4], r[5]);
+    let t5 = _mm256_unpackhi_ps(r[4], r[5]);
+    let t6 = _mm256_unpacklo_ps(r[6], r[7]);
+    let t7 = _mm256_unpackhi_ps(r[6], r[7]);
+    let u0 = _mm256_shuffle_ps::<0x44>(t0, t2);
+    let u1 = _mm256_shuffle_ps::<0xEE>(t0, t2);
+    let u2 = _mm256_shuffle_ps::<0x44>(t1, t3);
+    let u3 = _mm256_shuffle_ps::<0xEE>(t1, t3);
+    let u4 = _mm256_shuffle_ps::<0x44>(t4, t6);
+    let u5 = _mm256_shuffle_ps::<0xEE>(t4, t6);
+    let u6 = _mm256_shuffle_ps::<0x44>(t5, t7);
+    let u7 = _mm256_shuffle_ps::<0xEE>(t5, t7);
+    [
+        _mm256_permute2f128_ps::<0x20>(u0, u4),
+        _mm256_permute2f128_ps::<0x20>(u1, u5),
+        _mm256_permute2f128_ps::<0x20>(u2, u6),
+        _mm256_permute2f128_ps::<0x20>(u3, u7),
+        _mm256_permute2f128_ps::<0x31>(u0, u4),
+        _mm256_permute2f128_ps::<0x31>(u1, u5),
+        _mm256_permute2f128_ps::<0x31>(u2, u6),
+        _mm256_permute2f128_ps::<0x31>(u3, u7),
+    ]
 }
 
 /// The sum of 16 lanes in `_mm512_reduce_add_ps`'s order: halves, quarters, pairs.
