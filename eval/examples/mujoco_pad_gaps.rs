@@ -16,6 +16,7 @@ use parry3d::shape::Cuboid;
 use vtlift_sim::backend::{BackendKind, Engine};
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, RunOptions};
+use vtlift_sim::scene::SUBSTEPS;
 use vtlift_sim::mujoco::{MjSim, MujocoBackend, ObjKind};
 
 type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
@@ -76,9 +77,9 @@ fn main() -> Result<()> {
     for (t, action) in tr.actions.iter().enumerate() {
         let sim = env.sim_mut();
         sim.begin_action(action)?;
-        for j in 0..25 {
+        for j in 0..SUBSTEPS {
             let s = sim.substep(j)?;
-            let k = t * 25 + j;
+            let k = t * SUBSTEPS + j;
             if s.tactile.values != tr.substeps[t][j].tactile {
                 return Err(format!("replay left the recorded episode at substep {k}").into());
             }

@@ -12,6 +12,7 @@
 use vtlift_sim::backend::{rapier::RapierParams, BackendKind, Engine};
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, RunOptions};
+use vtlift_sim::scene::{SUBSTEPS, TIMESTEP_S};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -55,7 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (peak, at) = tr.peak_substep();
     println!(
         "peak finger normal {peak:.2} N at substep {at} ({:.3} s)",
-        at as f64 * 0.002
+        at as f64 * TIMESTEP_S
     );
 
     // Replay the executed actions substep by substep (`Sim::begin_action`, then each substep), checking
@@ -65,9 +66,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (t, action) in tr.actions.iter().enumerate() {
         let sim = env.sim_mut();
         sim.begin_action(action)?;
-        for j in 0..25 {
+        for j in 0..SUBSTEPS {
             let s = sim.substep(j)?;
-            let k = t * 25 + j;
+            let k = t * SUBSTEPS + j;
             if s.tactile.values != tr.substeps[t][j].tactile {
                 return Err(format!("replay left the recorded episode at substep {k}").into());
             }
