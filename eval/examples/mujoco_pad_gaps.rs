@@ -16,8 +16,8 @@ use parry3d::shape::Cuboid;
 use vtlift_sim::backend::{BackendKind, Engine};
 use vtlift_sim::env::LiftEnv;
 use vtlift_sim::episode::{run_episode, RunOptions};
-use vtlift_sim::scene::SUBSTEPS;
 use vtlift_sim::mujoco::{MjSim, MujocoBackend, ObjKind};
+use vtlift_sim::scene::SUBSTEPS;
 
 type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
 

@@ -1,10 +1,10 @@
 //! The imagined-RL actor and value on the frozen world-model latent.
 
-use vtlift_learning::nn::{dense, Activation, BufferId, Dense};
+use vtlift_learning::nn::{dense, Activation, Dense};
 use vtlift_learning::{ParamStore, Tensor, Var};
 use vtlift_rng::Rng;
 
-use super::{expect_shape, NetError, Result, LATENT, POLICY_ACT};
+use super::{expect_shape, ActionRange, Result, LATENT, POLICY_ACT};
 
 /// The imagined-RL actor (33,282 parameters): `net` Linear(128,128)→ELU→Linear(128,128)→
 /// ELU→Linear(128,2)→tanh, mapped to `low + (tanh + 1)/2·(high − low)` (buffers
@@ -13,8 +13,7 @@ use super::{expect_shape, NetError, Result, LATENT, POLICY_ACT};
 pub struct WmActor {
     /// `net.{0,2,4}`.
     pub net: Dense,
-    action_low: BufferId,
-    action_high: BufferId,
+    range: ActionRange,
 }
 
 impl WmActor {
@@ -30,38 +29,13 @@ impl WmActor {
             Activation::Elu,
             &mut Rng::for_purpose(seed, "wm_actor/init"),
         );
-        let action_low = ps.add_buffer("action_low", Tensor::full(&[POLICY_ACT], -1.0));
-        let action_high = ps.add_buffer("action_high", Tensor::ones(&[POLICY_ACT]));
-        (
-            Self {
-                net,
-                action_low,
-                action_high,
-            },
-            ps,
-        )
+        let range = ActionRange::register(&mut ps);
+        (Self { net, range }, ps)
     }
 
     /// Sets the training-action range (finite, `low < high`, inside [−1, 1]).
     pub fn set_action_range(&self, ps: &mut ParamStore, low: &[f32], high: &[f32]) -> Result<()> {
-        if low.len() != POLICY_ACT || high.len() != POLICY_ACT {
-            return Err(NetError::Input {
-                what: "action range",
-                expected: vec![POLICY_ACT],
-                got: vec![low.len(), high.len()],
-            });
-        }
-        for (l, h) in low.iter().zip(high) {
-            if !(l.is_finite() && h.is_finite() && *l < *h && *l >= -1.0 && *h <= 1.0) {
-                return Err(NetError::Invalid {
-                    what: "action range",
-                    reason: format!("[{l}, {h}]"),
-                });
-            }
-        }
-        ps.set_buffer(self.action_low, Tensor::new(&[POLICY_ACT], low.to_vec())?)?;
-        ps.set_buffer(self.action_high, Tensor::new(&[POLICY_ACT], high.to_vec())?)?;
-        Ok(())
+        self.range.set(ps, low, high)
     }
 
     /// Actions `[N, 2]` in the training range from latents `[N, 128]`.
@@ -69,10 +43,8 @@ impl WmActor {
         let n = z.dim(0);
         expect_shape("latent", &z.shape(), &[n, LATENT])?;
         let g = z.graph();
-        let (lo, hi) = (
-            ps.buffer(self.action_low).clone(),
-            ps.buffer(self.action_high).clone(),
-        );
+        let (lo, hi) = self.range.get(ps);
+        let (lo, hi) = (lo.clone(), hi.clone());
         let span = Tensor::from_fn(&[POLICY_ACT], |j| hi.data()[j] - lo.data()[j]);
         let t = self.net.forward(ps, z).tanh();
         Ok((t.add_scalar(1.0).div_scalar(2.0) * g.constant(span)) + g.constant(lo))

@@ -193,3 +193,48 @@ pub(crate) fn set_stats(
 
 #[cfg(test)]
 mod tests;
+
+/// The training-action range, buffers `action_low` and `action_high` (`[2]`, initially
+/// [−1, 1]), shared by the actors that map to it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ActionRange {
+    low: BufferId,
+    high: BufferId,
+}
+
+impl ActionRange {
+    /// Registers the two buffers (their place in the store's order is the caller's).
+    pub(crate) fn register(ps: &mut ParamStore) -> Self {
+        Self {
+            low: ps.add_buffer("action_low", Tensor::full(&[POLICY_ACT], -1.0)),
+            high: ps.add_buffer("action_high", Tensor::ones(&[POLICY_ACT])),
+        }
+    }
+
+    /// Sets the range: two values each, finite, `low < high`, inside [−1, 1].
+    pub(crate) fn set(&self, ps: &mut ParamStore, low: &[f32], high: &[f32]) -> Result<()> {
+        if low.len() != POLICY_ACT || high.len() != POLICY_ACT {
+            return Err(NetError::Input {
+                what: "action range",
+                expected: vec![POLICY_ACT],
+                got: vec![low.len(), high.len()],
+            });
+        }
+        for (l, h) in low.iter().zip(high) {
+            if !(l.is_finite() && h.is_finite() && *l < *h && *l >= -1.0 && *h <= 1.0) {
+                return Err(NetError::Invalid {
+                    what: "action range",
+                    reason: format!("[{l}, {h}]"),
+                });
+            }
+        }
+        ps.set_buffer(self.low, Tensor::new(&[POLICY_ACT], low.to_vec())?)?;
+        ps.set_buffer(self.high, Tensor::new(&[POLICY_ACT], high.to_vec())?)?;
+        Ok(())
+    }
+
+    /// `(low, high)` as stored.
+    pub(crate) fn get<'a>(&self, ps: &'a ParamStore) -> (&'a Tensor, &'a Tensor) {
+        (ps.buffer(self.low), ps.buffer(self.high))
+    }
+}

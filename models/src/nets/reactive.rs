@@ -5,8 +5,8 @@ use vtlift_learning::{gaussian_log_prob, Graph, ImageBatch, ParamId, ParamStore,
 use vtlift_rng::Rng;
 
 use super::{
-    check_obs, expect_shape, normalise, set_stats, stat_buffers, NetError, Result, VisualConv,
-    CHANNELS, HISTORY, LATENT, POLICY_ACT, PROP, TACT,
+    check_obs, expect_shape, normalise, set_stats, stat_buffers, ActionRange, NetError, Result,
+    VisualConv, CHANNELS, HISTORY, LATENT, POLICY_ACT, PROP, TACT,
 };
 
 /// The reactive encoder (151,408 parameters): raw RGB through the TD-MPC2 conv (ReLU after
@@ -161,8 +161,7 @@ pub struct ReactiveActor {
     pub head: Dense,
     /// `log_std`.
     pub log_std: ParamId,
-    action_low: BufferId,
-    action_high: BufferId,
+    range: ActionRange,
 }
 
 impl ReactiveActor {
@@ -181,15 +180,13 @@ impl ReactiveActor {
             &mut rng,
         );
         let log_std = ps.add("log_std", Tensor::zeros(&[POLICY_ACT]));
-        let action_low = ps.add_buffer("action_low", Tensor::full(&[POLICY_ACT], -1.0));
-        let action_high = ps.add_buffer("action_high", Tensor::ones(&[POLICY_ACT]));
+        let range = ActionRange::register(&mut ps);
         (
             Self {
                 encoder,
                 head,
                 log_std,
-                action_low,
-                action_high,
+                range,
             },
             ps,
         )
@@ -197,34 +194,15 @@ impl ReactiveActor {
 
     /// Sets the training-action range; it must be finite, non-degenerate and inside [−1, 1].
     pub fn set_action_range(&self, ps: &mut ParamStore, low: &[f32], high: &[f32]) -> Result<()> {
-        if low.len() != POLICY_ACT || high.len() != POLICY_ACT {
-            return Err(NetError::Input {
-                what: "action range",
-                expected: vec![POLICY_ACT],
-                got: vec![low.len(), high.len()],
-            });
-        }
-        for (l, h) in low.iter().zip(high) {
-            if !(l.is_finite() && h.is_finite() && *l < *h && *l >= -1.0 && *h <= 1.0) {
-                return Err(NetError::Invalid {
-                    what: "action range",
-                    reason: format!("[{l}, {h}]"),
-                });
-            }
-        }
-        ps.set_buffer(self.action_low, Tensor::new(&[POLICY_ACT], low.to_vec())?)?;
-        ps.set_buffer(self.action_high, Tensor::new(&[POLICY_ACT], high.to_vec())?)?;
-        Ok(())
+        self.range.set(ps, low, high)
     }
 
     /// `2·(a − low)/(high − low) − 1` per dimension: actions `[N, 2]` in the unit space.
     pub fn normalize_action(&self, ps: &ParamStore, a: &Tensor) -> Result<Tensor> {
         let n = a.shape().first().copied().unwrap_or(0);
         expect_shape("action", a.shape(), &[n, POLICY_ACT])?;
-        let (lo, hi) = (
-            ps.buffer(self.action_low).data(),
-            ps.buffer(self.action_high).data(),
-        );
+        let (lo, hi) = self.range.get(ps);
+        let (lo, hi) = (lo.data(), hi.data());
         Ok(Tensor::from_fn(a.shape(), |i| {
             let j = i % POLICY_ACT;
             2.0 * (a.data()[i] - lo[j]) / (hi[j] - lo[j]) - 1.0
@@ -233,10 +211,8 @@ impl ReactiveActor {
 
     /// Maps unit-space actions back to the training range: `low + (u + 1)/2·(high − low)`.
     pub fn denormalize_action(&self, ps: &ParamStore, u: &Tensor) -> Tensor {
-        let (lo, hi) = (
-            ps.buffer(self.action_low).data(),
-            ps.buffer(self.action_high).data(),
-        );
+        let (lo, hi) = self.range.get(ps);
+        let (lo, hi) = (lo.data(), hi.data());
         Tensor::from_fn(u.shape(), |i| {
             let j = i % POLICY_ACT;
             lo[j] + (u.data()[i] + 1.0) / 2.0 * (hi[j] - lo[j])
