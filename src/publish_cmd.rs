@@ -32,7 +32,7 @@ pub fn tables(a: TablesArgs) -> Result<()> {
         println!("{l}");
     }
     eprintln!(
-        "wrote table1, contrasts, seeds and (for a run beside the study) table1_vs_study and findings (md, csv, tex) to {}",
+        "wrote table1, contrasts, seeds, (for a run beside the study) table1_vs_study and findings, and (for a run with imagined actors) imagined (md, csv, tex; imagined.json) to {}",
         out.display()
     );
     Ok(())

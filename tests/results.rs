@@ -35,13 +35,7 @@ fn published_tables_follow_from_their_committed_records() {
             "{}: no Table 1",
             dir.display()
         );
-        for t in [
-            "table1",
-            "table1_vs_study",
-            "contrasts",
-            "seeds",
-            "findings",
-        ] {
+        for t in vtlift_eval::tables::TABLE_NAMES {
             for x in ["md", "csv", "tex"] {
                 let kept = dir.join("eval").join(format!("{t}.{x}"));
                 if !kept.exists() {

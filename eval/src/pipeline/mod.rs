@@ -588,6 +588,7 @@ pub fn write_tables(plan: &Plan, run_dir: &Path, out: &Path) -> Result<Vec<Strin
         false,
         plan.comparable,
     )?;
+    crate::tables::imagined::write_imagined(&records, run_dir, out).map_err(failed)?;
     let groups = crate::tables::group_outcomes(&records);
     Ok(crate::tables::headline(
         &groups,

@@ -73,6 +73,11 @@ pub(super) fn markdown(
         ("Table 3", eval_file("contrasts.md"), true),
         ("The study's findings here", eval_file("findings.md"), false),
         ("Training-seed variation", eval_file("seeds.md"), true),
+        (
+            "Imagined against executed (the imagined actors)",
+            eval_file("imagined.md"),
+            false,
+        ),
         ("Table 2", forecast_file("table2.md"), true),
         (
             "Figure 2: executed branches (figure2.svg beside it)",

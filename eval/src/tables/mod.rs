@@ -17,6 +17,7 @@ use crate::report::table::Table;
 
 pub mod contrasts;
 pub mod findings;
+pub mod imagined;
 pub mod seeds;
 pub mod study;
 mod table1;
@@ -28,13 +29,15 @@ pub use study::{StudyContrast, StudyRow, STUDY_CONTRASTS, STUDY_TABLE1};
 pub use table1::table1;
 
 /// The stem of every table file [`write_table_files`] may write (each as md, csv and tex);
-/// `table1_vs_study` and `findings` only for a run comparable with the study.
-pub const TABLE_NAMES: [&str; 5] = [
+/// `table1_vs_study` and `findings` only for a run comparable with the study; `imagined`
+/// ([`imagined::write_imagined`]) for a run with imagined actors.
+pub const TABLE_NAMES: [&str; 6] = [
     "table1",
     "table1_vs_study",
     "contrasts",
     "seeds",
     "findings",
+    "imagined",
 ];
 
 /// Per-condition seed-averaged outcomes of one group.
