@@ -62,7 +62,8 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// The run as one self-contained HTML page: tables, stage times, episode explorers.
     Report(report_cmd::ReportArgs),
-    /// Tables 1 and 3 and the seed table rebuilt from a run's `eval/episodes.jsonl`.
+    /// Tables 1 and 3, the seed table and the imagined-against-executed table rebuilt from a
+    /// run's `eval/episodes.jsonl`.
     Tables(publish_cmd::TablesArgs),
     /// A finished run's results as a folder to commit (tables, figures, records, stage log,
     /// report) with a README naming the commit, command, machines and time.

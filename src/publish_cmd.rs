@@ -1,5 +1,6 @@
-//! `vtlift tables RUN_DIR`: Tables 1 and 3 and the seed table rebuilt from a run's
-//! `eval/episodes.jsonl`, as the pipeline writes them (a published run is checked this way).
+//! `vtlift tables RUN_DIR`: Tables 1 and 3, the seed table and the imagined table rebuilt
+//! from a run's `eval/episodes.jsonl` (and its imagined actors' scores), as the pipeline
+//! writes them (a published run is checked this way).
 //! `vtlift publish RUN_DIR --out DIR`: a finished run's results as a folder to commit — its
 //! tables, figures, per-execution records, stage log and report, and a README naming the
 //! commit, the command, the machines and the time.
