@@ -12,11 +12,10 @@ use std::path::Path;
 
 use vtlift_eval::methods;
 use vtlift_eval::report::plot::{LinePlot, Marker, XySeries};
-use vtlift_learning::{ImageBatch, Par, Tensor};
-use vtlift_models::data::Episode;
-use vtlift_models::imagination::{ActorSidecar, SIDECAR};
-use vtlift_models::nets::{HISTORY, IMG_C, IMG_HW, PROP, TACT, WM_ACT};
-use vtlift_models::world_model::{forecast, load_world_model};
+use vtlift_learning::Par;
+use vtlift_models::data::{Dataset, Episode, Window, WindowBatch};
+use vtlift_models::imagination::load_actor_dir;
+use vtlift_models::world_model::forecast;
 use vtlift_sim::backend::{rapier::RapierParams, BackendKind, Engine};
 use vtlift_sim::condition::{study_test_conditions, Domain};
 use vtlift_sim::env::LiftEnv;
@@ -38,17 +37,11 @@ fn main() -> Result<()> {
         .find(|c| c.domain == domain && c.index == index)
         .ok_or("no such study test condition")?;
 
-    // The actor's world model and imagination horizon, from its sidecar.
-    let side_path = models.join(method).join(SIDECAR);
-    let side: ActorSidecar =
-        serde_json::from_value(vtlift_models::sidecar::read_sidecar(&side_path)?)?;
-    let wm_dir = side
-        .world_model
-        .dir_name
-        .as_ref()
-        .map_or_else(|| side.world_model.path.clone().into(), |d| models.join(d));
-    let wm = load_world_model(&wm_dir)?;
-    let horizon = side.config.horizon;
+    // The actor's world model (resolved and fingerprint-checked as the policy does) and its
+    // imagination horizon.
+    let actor = load_actor_dir(&models.join(method))?;
+    let wm = actor.sidecar.world_model.load(&actor.dir)?;
+    let horizon = actor.sidecar.config.horizon;
 
     // The executed episode, with its camera (the world model reads it).
     let m = methods::resolve_with(method, Some(models))?
@@ -72,52 +65,28 @@ fn main() -> Result<()> {
         condition.episode_id,
         o.strict_lift,
         o.peak_n,
-        wm_dir.display()
+        wm.dir.display()
     );
     let data = Episode::from_trajectory(&ep.trajectory.ok_or("no trajectory")?, method)?;
 
-    // One forecast per intervention step t: the history at t, then the executed actions
-    // t .. t + horizon.
-    let starts: Vec<usize> = (TAKEOVER..data.n_actions() - horizon + 1).collect();
-    let n = starts.len();
-    let (mut rgb, mut tac, mut pro) = (
-        vec![0u8; n * IMG_C * IMG_HW * IMG_HW],
-        vec![0f32; n * HISTORY * TACT],
-        vec![0f32; n * HISTORY * PROP],
-    );
-    let mut actions = vec![0f32; horizon * n * WM_ACT];
-    for (b, &t) in starts.iter().enumerate() {
-        let (ri, ti, pi) = (IMG_C * IMG_HW * IMG_HW, HISTORY * TACT, HISTORY * PROP);
-        data.write_history(
-            t,
-            0,
-            &mut rgb[b * ri..(b + 1) * ri],
-            &mut tac[b * ti..(b + 1) * ti],
-            &mut pro[b * pi..(b + 1) * pi],
-        );
-        for k in 0..horizon {
-            let at = (k * n + b) * WM_ACT;
-            actions[at..at + WM_ACT].copy_from_slice(data.action(t + k));
-        }
-    }
+    // One window per intervention step t: the history at t and the executed actions
+    // t .. t + horizon, with the executed heights as targets (the forecast table's batches).
+    let ds = Dataset::from_episodes(vec![data]);
+    let starts: Vec<usize> = (TAKEOVER..ds.episodes[0].n_actions() - horizon + 1).collect();
+    let windows: Vec<Window> = starts.iter().map(|&t| Window { episode: 0, t }).collect();
+    let batch = WindowBatch::build(&ds, &windows, horizon, false)?;
     let f = forecast(
         &wm.wm,
         &wm.ps,
-        (
-            &ImageBatch::new([n, IMG_C, IMG_HW, IMG_HW], rgb)?,
-            &Tensor::new(&[n, HISTORY, TACT], tac)?,
-            &Tensor::new(&[n, HISTORY, PROP], pro)?,
-        ),
-        &Tensor::new(&[horizon, n, WM_ACT], actions)?,
+        (&batch.rgb0, &batch.tactile_at(0)?, &batch.proprio_at(0)?),
+        &batch.action,
         Par::rayon(2),
     )?;
 
-    // Height `horizon` steps ahead: forecast (last rolled state) against executed.
-    let imagined: Vec<f64> = (0..n).map(|b| f.height[horizon * n + b] as f64).collect();
-    let executed: Vec<f64> = starts
-        .iter()
-        .map(|&t| data.height[t + horizon] as f64)
-        .collect();
+    // Height `horizon` steps ahead (the last rolled state): forecast against executed.
+    let n = starts.len();
+    let ahead = |h: &[f32]| -> Vec<f64> { h[horizon * n..].iter().map(|&v| v as f64).collect() };
+    let (imagined, executed) = (ahead(&f.height), ahead(batch.height.data()));
     println!("obs t | executed height at t+{horizon} (mm) | imagined (mm)");
     for (b, &t) in starts.iter().enumerate().step_by(10) {
         println!(
@@ -147,7 +116,7 @@ fn main() -> Result<()> {
         "Observation",
         "Height above reset (mm)",
     );
-    let wm_name = wm_dir.file_name().unwrap_or_default().to_string_lossy();
+    let wm_name = wm.dir.file_name().unwrap_or_default().to_string_lossy();
     plot.series = vec![
         XySeries::new("executed (rapier)", points(&executed)),
         XySeries::new(format!("imagined by {wm_name}"), points(&imagined)),
