@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use vtlift_models::imagination::{ActorSidecar, ImaginedEval, Stage, SIDECAR};
+use vtlift_models::imagination::{read_actor_sidecar, ImaginedEval, Stage, SIDECAR};
 use vtlift_sim::episode::EpisodeRecord;
 
 use super::{label, study_order};
@@ -38,16 +38,13 @@ pub fn imagined_scores(
         if out.contains_key(&r.method) {
             continue;
         }
-        let path = models.join(&r.method).join(SIDECAR);
-        let value = vtlift_models::sidecar::read_sidecar(&path)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        let side: ActorSidecar =
-            serde_json::from_value(value).map_err(|e| format!("{}: {e}", path.display()))?;
+        let dir = models.join(&r.method);
+        let side = read_actor_sidecar(&dir)?;
         let eval = match side.stage {
             Stage::Rl => side.eval_rl,
             Stage::Bc => side.eval_bc,
         }
-        .ok_or_else(|| format!("{}: no imagined evaluation", path.display()))?;
+        .ok_or_else(|| format!("{}: no imagined evaluation", dir.join(SIDECAR).display()))?;
         out.insert(r.method.clone(), eval);
     }
     Ok(out)

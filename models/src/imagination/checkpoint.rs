@@ -220,8 +220,8 @@ pub fn save_actor_dir(
     Ok(crate::sidecar::write_sidecar(&side, sidecar)?)
 }
 
-/// Reads an actor directory (sidecar and `actor.safetensors`, strictly).
-pub fn load_actor_dir(dir: &Path) -> Result<LoadedActor> {
+/// Reads an actor directory's sidecar, strictly (present, of this format).
+pub fn read_actor_sidecar(dir: &Path) -> Result<ActorSidecar> {
     let side = dir.join(SIDECAR);
     if !side.is_file() {
         return Err(bad(
@@ -233,8 +233,12 @@ pub fn load_actor_dir(dir: &Path) -> Result<LoadedActor> {
     if value.get("format").and_then(|f| f.as_str()) != Some(FORMAT) {
         return Err(bad(&side, format!("`format` is not \"{FORMAT}\"")));
     }
-    let sidecar: ActorSidecar =
-        serde_json::from_value(value).map_err(|e| bad(&side, e.to_string()))?;
+    serde_json::from_value(value).map_err(|e| bad(&side, e.to_string()))
+}
+
+/// Reads an actor directory (sidecar and `actor.safetensors`, strictly).
+pub fn load_actor_dir(dir: &Path) -> Result<LoadedActor> {
+    let sidecar = read_actor_sidecar(dir)?;
     let (actor, mut ps) = WmActor::new(0);
     ps.load(dir.join(ACTOR_FILE))?;
     Ok(LoadedActor {

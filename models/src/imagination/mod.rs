@@ -57,9 +57,9 @@ pub mod reward;
 mod starts;
 
 pub use checkpoint::{
-    fingerprint_file, fingerprint_params, load_actor_dir, method_dir_name, save_actor_dir,
-    ActorSidecar, LoadedActor, Stage, WorldModelRef, ACTOR_FILE, FORMAT, SIDECAR, TARGET_FILE,
-    VALUE_FILE,
+    fingerprint_file, fingerprint_params, load_actor_dir, method_dir_name, read_actor_sidecar,
+    save_actor_dir, ActorSidecar, LoadedActor, Stage, WorldModelRef, ACTOR_FILE, FORMAT, SIDECAR,
+    TARGET_FILE, VALUE_FILE,
 };
 pub use config::ImaginationConfig;
 pub use dynamics::{expand_action, FrozenWorldModel, LatentDynamics, Predicted};
