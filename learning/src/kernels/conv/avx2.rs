@@ -6,7 +6,7 @@
 
 use std::arch::x86_64::*;
 
-use super::{ConvGeom, LANES};
+use super::{ConvGeom, LANES, PREFETCH_PIXELS};
 
 /// Widest pixel tile of the forward kernel: 12 accumulators, 2 weights, 1 broadcast.
 const TMAX: usize = 6;
@@ -245,9 +245,6 @@ pub(super) unsafe fn weight_grad_image(g: &ConvGeom, x: &[f32], dyt: &[f32], dwp
         }
     }
 }
-
-/// Pixels fetched ahead in [`output_grad_to_pixel_major16`] (as in the AVX-512 kernel).
-const PREFETCH_PIXELS: usize = 128;
 
 /// `dyt[p][c] = mask(dy[c][p])`, `db[c] += Σ_p` for `c_out = 16`, eight pixels of the 16
 /// channels at a time, transposed in registers. Each channel is summed in 16 lanes (pixel

@@ -3,7 +3,7 @@
 
 use std::arch::x86_64::*;
 
-use super::{ConvGeom, LANES};
+use super::{ConvGeom, LANES, PREFETCH_PIXELS};
 
 /// Widest pixel tile (accumulator registers) of the forward kernel.
 const TMAX: usize = 16;
@@ -264,9 +264,6 @@ pub(super) unsafe fn weight_grad_image(g: &ConvGeom, x: &[f32], dyt: &[f32], dwp
         }
     }
 }
-
-/// Pixels ahead of the current group that [`output_grad_to_pixel_major16`] prefetches.
-const PREFETCH_PIXELS: usize = 128;
 
 /// `dyt[p][c] = mask(dy[c][p])`, `db[c] += Σ_p` for `c_out = 16` (see
 /// [`super::output_grad_to_pixel_major`]).

@@ -28,6 +28,11 @@ use crate::kernels::simd::{self, Level};
 /// Output channels per weight block (one AVX-512 register of f32).
 pub const LANES: usize = 16;
 
+/// Pixels ahead of the current group that the SIMD output-gradient transposes prefetch
+/// (AVX-512 and AVX2: 32 streams, more than the hardware prefetchers follow).
+#[cfg(target_arch = "x86_64")]
+const PREFETCH_PIXELS: usize = 128;
+
 /// Geometry of a valid-padding convolution on one image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ConvGeom {
